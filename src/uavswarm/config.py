@@ -1,0 +1,380 @@
+"""Scenario configuration: a pydantic schema, TOML loading, ``--set`` overrides and presets.
+
+Every field carries its unit and default in its description; ``docs/cli.md`` lists them all
+(generated from this schema by ``uavswarm schema``).  Validation happens here, once: the core
+trusts its inputs.  :func:`format_validation_error` turns a pydantic error into one line that
+names the field, the bad value and what is allowed.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from uavswarm.fields import schedules
+from uavswarm.reaching import reaching_laws
+
+
+class ConfigError(ValueError):
+    """Invalid scenario input; the message is one line meant for the user."""
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+
+
+class InitialConfig(Strict):
+    """Initial conditions, drawn from the run's seed."""
+
+    center: list[float] = Field([150.0, 0.0], description="centre of the start square/cube [m]")
+    side: float = Field(60.0, gt=0, description="side of the start square/cube [m]")
+    min_spacing: float = Field(2.0, ge=0, description="minimum start distance between UAVs [m]")
+    speed: float = Field(2.0, ge=0, description="initial speed, random directions [m/s]")
+    heading: Literal["random", "velocity", "target"] = Field(
+        "velocity", description="unicycle start heading: random, along the velocity, or to p_O")
+
+
+class FieldConfig(Strict):
+    """Artificial potential field (SPEC §1)."""
+
+    p_o: list[float] = Field([0.0, 0.0], description="target point p_O [m]")
+    k_a: float = Field(0.01, gt=0, description="attraction coefficient k_a [1/s²]")
+    eta0: float = Field(1.0, gt=0, description="base repulsion coefficient η_0 [m³/s²]")
+    d_s: float = Field(0.3, gt=0, description="safety distance d_s [m]")
+    d0: float = Field(14.3, gt=0, description="repulsion range d_0 = d_n [m]")
+    schedule: str = Field("segmented", description="coefficient schedule: fixed, segmented, "
+                          "continuous, or a registered name")
+    rule: Literal["A", "B", "C", "D"] = Field("A", description="segment rule of Eq. 44 (MATH.md)")
+    n_segments: int = Field(7, ge=1, description="number of segments n in (d_s, d_0]")
+    table: list[tuple[float, float]] | None = Field(
+        None, description="user segment table [(d_k [m], η_k), ...], last d_k = d_0")
+    backend: Literal["auto", "allpairs", "celllist"] = Field(
+        "auto", description="neighbour search backend")
+
+    @field_validator("schedule")
+    @classmethod
+    def _known_schedule(cls, v: str) -> str:
+        if v not in schedules:
+            raise ValueError(f"unknown schedule; allowed: {', '.join(schedules.names())}")
+        return v
+
+    @model_validator(mode="after")
+    def _ranges(self) -> FieldConfig:
+        if self.d0 <= self.d_s:
+            raise ValueError(f"d0 = {self.d0} must exceed d_s = {self.d_s}")
+        if self.table is not None:
+            dk = [r[0] for r in self.table]
+            if any(b <= a for a, b in zip([self.d_s, *dk], dk, strict=False)):
+                raise ValueError("table distances must increase strictly from d_s")
+            if not math.isclose(dk[-1], self.d0):
+                raise ValueError(f"the last table distance must equal d0 = {self.d0}")
+            if any(r[1] < 0 for r in self.table):
+                raise ValueError("table coefficients must be >= 0")
+        return self
+
+
+class CruiseConfig(Strict):
+    """Cruise stage (SPEC §3): equilibrium controller, governor, desired-position SMC."""
+
+    c: float = Field(1.0, gt=0, description="sliding-surface slope c [1/s]")
+    law: str = Field("clrco", description="reaching law: " + ", ".join(reaching_laws.names()))
+    law_params: dict[str, float] = Field(
+        default_factory=dict, description="reaching-law parameters (defaults: SPEC §8)")
+    a_max: float = Field(5.0, gt=0, description="acceleration limit |a_cmd| [m/s²]")
+    v_cruise: float = Field(10.0, gt=0, description="governor cruise speed [m/s]")
+    omega_f: float = Field(0.5, gt=0, description="governor natural frequency ω_f [rad/s]")
+    zeta: float = Field(1.0, gt=0, description="governor damping ratio ζ")
+    variant: Literal["equilibrium", "C2"] = Field(
+        "equilibrium", description="equilibrium controller, or variant C2 of MATH.md")
+
+    @model_validator(mode="after")
+    def _law(self) -> CruiseConfig:
+        if self.law not in reaching_laws:
+            raise ValueError(f"unknown reaching law {self.law!r}; allowed: "
+                             f"{', '.join(reaching_laws.names())}")
+        try:
+            reaching_laws[self.law].params(**self.law_params)
+        except ValidationError as e:
+            raise ValueError(_law_error(self.law, e)) from None
+        return self
+
+    def law_kwargs(self) -> dict[str, float]:
+        return reaching_laws[self.law].params(**self.law_params).model_dump()
+
+
+def _law_error(law: str, e: ValidationError) -> str:
+    err = e.errors()[0]
+    name = ".".join(str(x) for x in err["loc"])
+    if err["type"] == "extra_forbidden":
+        allowed = ", ".join(reaching_laws[law].params.model_fields)
+        return f"law_params.{name}: not a parameter of {law!r} (allowed: {allowed})"
+    return f"law_params.{name} = {err.get('input')!r}: {err['msg'].lower()} (law {law!r})"
+
+
+class ClusterConfig(Strict):
+    """Clustering stage (SPEC §4): velocity and angle laws on unicycles."""
+
+    k: float = Field(5.0, gt=0, description="velocity-law gain k [m/s per N/kg]")
+    k_omega: float = Field(2.0, gt=0, description="angle-law gain k_ω [1/s]")
+    v_max: float = Field(5.0, gt=0, description="speed limit |v| [m/s]")
+    omega_max: float = Field(math.pi / 2, gt=0, description="turn-rate limit |ω| [rad/s]")
+    v_nonneg: bool = Field(False, description="forbid reversing (fixed-wing): v >= 0")
+    form: Literal["P", "centroid", "G"] = Field("P", description="velocity-law form (MATH.md §4)")
+    theta_rate: Literal["previous", "analytic"] = Field(
+        "previous", description="θ̇_r from the previous sample, or analytic")
+    force_deadband: float = Field(1e-3, ge=0, description="|F| below which ω = 0 [m/s²]")
+
+
+class ApfConfig(Strict):
+    """Second-order APF swarm, Eq. 6 (stage 'apf')."""
+
+    damping: float = Field(0.5, ge=0, description="viscous damping c [1/s] (unit mass)")
+    a_max: float = Field(math.inf, gt=0, description="acceleration limit [m/s²]")
+
+
+class MissionConfig(Strict):
+    """Cruise -> cluster staging (SPEC §5)."""
+
+    switch: Literal["radius", "sliding", "either"] = Field(
+        "radius", description="switch when all UAVs are within r_switch, all |s| < s_threshold, "
+        "or either")
+    r_switch: float | None = Field(None, gt=0, description="switch radius [m] (default: d0)")
+    s_threshold: float = Field(0.05, gt=0, description="sliding switch threshold on |s| [m/s]")
+
+
+class TimeConfig(Strict):
+    """Sampled-data time base."""
+
+    duration: float = Field(120.0, gt=0, description="simulated time [s]")
+    Tc: float = Field(0.05, gt=0, description="control period T_c [s]")
+    n_sub: int = Field(4, ge=1, description="RK4 plant substeps per control period")
+    record_every: int = Field(1, ge=1, description="record every n-th control sample")
+
+
+class GustConfig(Strict):
+    t: float = Field(..., ge=0, description="time of the impulse [s]")
+    dv: list[float] | None = Field(None, description="velocity change [m/s] (double integrator)")
+    dp: list[float] | None = Field(None, description="position kick [m]")
+    agents: list[int] | None = Field(None, description="UAV indices (default: all)")
+
+
+class DisturbanceConfig(Strict):
+    """Seeded disturbances; each stage uses the one in its plant's units."""
+
+    wind_accel: list[float] | None = Field(None, description="constant wind on the double "
+                                           "integrator [m/s²]")
+    wind_drift: list[float] | None = Field(None, description="constant drift on the unicycle "
+                                           "[m/s]")
+    accel_noise_std: float = Field(0.0, ge=0, description="acceleration noise, held per T_c "
+                                   "[m/s²]")
+    drift_noise_std: float = Field(0.0, ge=0, description="unicycle drift noise per T_c [m/s]")
+    gusts: list[GustConfig] = Field(default_factory=list, description="impulses")
+    position_noise_std: float = Field(0.0, ge=0, description="position sensor noise [m]")
+
+
+class MetricsConfig(Strict):
+    """Windows and bands of the metrics (SPEC §7)."""
+
+    cluster_radius: float = Field(10.0, gt=0, description="'clustered' radius about p_O [m]")
+    tail_fraction: float = Field(0.5, gt=0, le=1, description="post-reaching / post-settling "
+                                 "window: last fraction of a stage")
+    settle_band: float = Field(0.5, gt=0, description="settling band on positions [m]")
+    s_band: float = Field(0.05, gt=0, description="reaching band on |s| [m/s]")
+    hf_cutoff: float = Field(5.0, gt=0, description="high-frequency cut-off [Hz]")
+
+
+class OutputConfig(Strict):
+    format: Literal["auto", "netcdf", "zarr"] = Field(
+        "auto", description="trajectory format (auto: zarr above 50 M values)")
+    plots: bool = Field(True, description="write plots")
+
+
+class Scenario(Strict):
+    """A whole scenario."""
+
+    name: str = Field("custom", description="scenario name")
+    description: str = Field("", description="free text")
+    stage: Literal["mission", "cruise", "cluster", "apf"] = Field(
+        "mission", description="what to run")
+    dim: Literal[2, 3] = Field(2, description="spatial dimension (3 for cruise/apf only)")
+    n_agents: int = Field(20, ge=1, le=10_000_000, description="number of UAVs N")
+    seed: int = Field(0, ge=0, description="random seed of the run")
+    initial: InitialConfig = Field(default_factory=InitialConfig)
+    field: FieldConfig = Field(default_factory=FieldConfig)
+    cruise: CruiseConfig = Field(default_factory=CruiseConfig)
+    cluster: ClusterConfig = Field(default_factory=ClusterConfig)
+    apf: ApfConfig = Field(default_factory=ApfConfig)
+    mission: MissionConfig = Field(default_factory=MissionConfig)
+    time: TimeConfig = Field(default_factory=TimeConfig)
+    disturbance: DisturbanceConfig = Field(default_factory=DisturbanceConfig)
+    metrics: MetricsConfig = Field(default_factory=MetricsConfig)
+    output: OutputConfig = Field(default_factory=OutputConfig)
+
+    @model_validator(mode="after")
+    def _consistent(self) -> Scenario:
+        if self.dim == 3 and self.stage in ("mission", "cluster"):
+            raise ValueError(f"dim = 3 is only available for stage 'cruise' or 'apf', "
+                             f"not {self.stage!r}")
+        for name, vec in (("initial.center", self.initial.center), ("field.p_o", self.field.p_o)):
+            if len(vec) != self.dim:
+                raise ValueError(f"{name} has {len(vec)} components; dim = {self.dim} needs "
+                                 f"{self.dim}")
+        for name in ("wind_accel", "wind_drift"):
+            vec = getattr(self.disturbance, name)
+            want = self.dim if name == "wind_accel" else 2
+            if vec is not None and len(vec) != want:
+                raise ValueError(f"disturbance.{name} needs {want} components, got {len(vec)}")
+        for i, g in enumerate(self.disturbance.gusts):
+            for nm in ("dv", "dp"):
+                vec = getattr(g, nm)
+                if vec is not None and len(vec) != self.dim:
+                    raise ValueError(f"disturbance.gusts.{i}.{nm} needs {self.dim} components")
+            if g.agents is not None and any(not 0 <= a < self.n_agents for a in g.agents):
+                raise ValueError(f"disturbance.gusts.{i}.agents must lie in [0, {self.n_agents})")
+        if self.time.Tc * 2 > self.time.duration:
+            raise ValueError("time.duration must cover at least two control periods")
+        return self
+
+    @property
+    def r_switch(self) -> float:
+        return self.mission.r_switch if self.mission.r_switch is not None else self.field.d0
+
+    @property
+    def n_steps(self) -> int:
+        return round(self.time.duration / self.time.Tc)
+
+
+# ------------------------------------------------------------------------------ presets
+PRESETS: dict[str, dict[str, Any]] = {
+    "paper-mission": {
+        "name": "paper-mission",
+        "description": "SPEC §8: N = 20 from a 60 m square 150 m away; cruise with CL-RCO, then "
+                       "cluster with segmented coefficients (rule A)",
+        "stage": "mission",
+        "time": {"duration": 100.0},
+    },
+    "paper-cruise": {
+        "name": "paper-cruise",
+        "description": "SPEC §8 cruise stage alone (double integrators, CL-RCO)",
+        "stage": "cruise",
+        "time": {"duration": 60.0},
+    },
+    "paper-cluster": {
+        "name": "paper-cluster",
+        "description": "SPEC §8 clustering stage alone: unicycles from a 30 m square around p_O",
+        "stage": "cluster",
+        "initial": {"center": [0.0, 0.0], "side": 30.0, "speed": 0.0, "heading": "random"},
+        "time": {"duration": 60.0},
+    },
+}
+
+
+def deep_update(base: dict[str, Any], upd: dict[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for k, v in upd.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = deep_update(out[k], v)
+        else:
+            out[k] = v
+    return out
+
+
+def parse_override(item: str) -> tuple[list[str], Any]:
+    """``"a.b.c=value"`` -> (["a", "b", "c"], value parsed as TOML, else a plain string)."""
+    if "=" not in item:
+        raise ConfigError(f"--set {item!r}: expected key=value, e.g. --set cluster.k=2")
+    key, raw = item.split("=", 1)
+    key = key.strip()
+    if not key or any(not part for part in key.split(".")):
+        raise ConfigError(f"--set {item!r}: empty key")
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw
+    return key.split("."), value
+
+
+def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any]:
+    out = dict(data)
+    for item in overrides:
+        path, value = parse_override(item)
+        nested: Any = value
+        for part in reversed(path):
+            nested = {part: nested}
+        out = deep_update(out, nested)
+    return out
+
+
+def format_validation_error(e: ValidationError, source: str = "config") -> str:
+    """One line: ``source: field = value: what is allowed``."""
+    err = e.errors()[0]
+    loc = ".".join(str(x) for x in err["loc"])
+    msg = err["msg"]
+    if msg.startswith("Value error, "):
+        msg = msg[len("Value error, "):]
+    if err["type"] == "extra_forbidden":
+        parent = Scenario
+        for part in err["loc"][:-1]:
+            ann = parent.model_fields.get(str(part))
+            parent = ann.annotation if ann is not None else None  # type: ignore[assignment]
+            if not (isinstance(parent, type) and issubclass(parent, BaseModel)):
+                break
+        allowed = (", ".join(parent.model_fields) if isinstance(parent, type)
+                   and issubclass(parent, BaseModel) else "see docs/cli.md")
+        return f"{source}: unknown key {loc!r} (allowed here: {allowed})"
+    if "input" in err and err["type"] not in ("value_error", "assertion_error") and loc:
+        return f"{source}: {loc} = {err['input']!r}: {msg.lower()}"
+    where = f"{loc}: " if loc else ""
+    return f"{source}: {where}{msg}"
+
+
+def build_scenario(data: dict[str, Any], source: str = "config") -> Scenario:
+    try:
+        return Scenario(**data)
+    except ValidationError as e:
+        raise ConfigError(format_validation_error(e, source)) from None
+
+
+def load_scenario(path: str | Path | None = None, preset: str | None = None,
+                  overrides: list[str] | None = None) -> Scenario:
+    """Scenario from a TOML file or a preset, with ``key=value`` overrides applied on top."""
+    if path is not None and preset is not None:
+        raise ConfigError("give either a scenario FILE or --preset, not both")
+    data: dict[str, Any] = {}
+    source = "config"
+    if preset is not None:
+        if preset not in PRESETS:
+            raise ConfigError(f"--preset {preset!r}: unknown preset; allowed: "
+                              f"{', '.join(PRESETS)}")
+        data = PRESETS[preset]
+        source = f"preset {preset}"
+    elif path is not None:
+        p = Path(path)
+        if not p.is_file():
+            raise ConfigError(f"scenario file {str(p)!r} not found")
+        try:
+            data = tomllib.loads(p.read_text())
+        except tomllib.TOMLDecodeError as e:
+            raise ConfigError(f"{p}: not valid TOML: {e}") from None
+        source = str(p)
+    if overrides:
+        data = apply_overrides(data, overrides)
+        source = f"{source} with --set"
+    return build_scenario(data, source)
+
+
+def schema_rows(model: type[BaseModel] = Scenario, prefix: str = "") -> list[tuple[str, str, str]]:
+    """``(key, default, description)`` for every leaf field (docs/cli.md)."""
+    rows: list[tuple[str, str, str]] = []
+    for name, f in model.model_fields.items():
+        ann = f.annotation
+        if isinstance(ann, type) and issubclass(ann, BaseModel):
+            rows.extend(schema_rows(ann, f"{prefix}{name}."))
+            continue
+        default = f.default_factory() if f.default_factory is not None else f.default
+        rows.append((f"{prefix}{name}", repr(default), f.description or ""))
+    return rows

@@ -1,0 +1,36 @@
+"""Second-order APF swarm, Eq. (6), reconstructed [R-high], as a controller of double
+integrators: ``a_cmd = F_att + Σ_j F_rep,ij - c ṗ`` (unit mass).  Used for Proposition 1 and as
+the plain-APF baseline."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from uavswarm.fields import attraction
+from uavswarm.models import saturate_norm
+from uavswarm.neighbors import PairField
+
+Array = np.ndarray
+
+
+@dataclass(frozen=True)
+class ApfController:
+    field: PairField
+    p_o: Array
+    k_a: float = 0.01
+    damping: float = 0.5
+    a_max: float = np.inf
+
+    def init(self, p0: Array, v0: Array) -> dict[str, Array]:
+        return {}
+
+    def step(self, state: dict, t: float, p: Array, v: Array
+             ) -> tuple[Array, dict, dict[str, Any]]:
+        force = attraction(p, self.p_o, self.k_a) + self.field.repulsion(p)
+        a = force - self.damping * v
+        if np.isfinite(self.a_max):
+            a = saturate_norm(a, self.a_max)
+        return a, state, {"a_cmd": a, "force": force}

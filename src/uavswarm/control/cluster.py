@@ -1,0 +1,155 @@
+"""Clustering-stage controller (SPEC §4, Eqs. 38-55): backstepping velocity law and angle law
+for unicycle UAVs in the segmented-coefficient potential field.
+
+Forms of the velocity law (MATH.md §4):
+
+* ``P`` (default, reconstructed [R-med]): ``v_i = k (F_i · h_i)``, ``h_i = (cos θ_i, sin θ_i)``,
+  with the exact-sum net force ``F_i``; then ``U̇ = -k Σ (F_i·h_i)² ≤ 0``.
+* ``centroid`` (literal Eq. 51, [R-low]): the repelling set lumped at its centroid ``c_i``.
+* ``G`` (geometric, [R-low]): inside the field regulate against the centroid,
+  ``v = k ρ_c cos α_c``; outside the classic go-to-goal law.
+
+Angle law, Eq. (55), reconstructed [R-med]: ``θ_r = atan2(F_y, F_x)``, ``α_r = wrap(θ_r - θ)``,
+``ω = k_ω α_r + θ̇_r``.  Near ``F = 0`` the bearing is undefined: inside the dead-band
+``||F|| < F_db`` the UAV holds its heading (``ω = 0``) and ``θ̇_r`` is not differenced across it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from uavswarm.control.cruise import wrap
+from uavswarm.fields import attraction, khatib_f, pair_geometry, pair_jacobian
+from uavswarm.models import clip_unicycle
+from uavswarm.neighbors import PairField
+
+Array = np.ndarray
+
+
+def heading_vector(theta: Array) -> Array:
+    """``h = (cos θ, sin θ)``."""
+    return np.stack([np.cos(theta), np.sin(theta)], axis=-1)
+
+
+def velocity_law_p(force: Array, theta: Array, k: float) -> Array:
+    """Velocity law, Eq. (51) form P, reconstructed [R-med]: ``v = k (F_x cos θ + F_y sin θ)``."""
+    return k * np.sum(force * heading_vector(theta), axis=-1)
+
+
+def centroid_lumped_force(p: Array, p_o: Array, k_a: float, count: Array, centroid: Array,
+                          schedule, d_s: float) -> Array:
+    """Centroid-lumped literal form of Eq. (51), reconstructed [R-low]:
+    ``F' = k_a (p_O - p) + λ_i (p - c_i)``, ``λ_i = |R_i| η(d_ic) f(d_ic) / d_ic``,
+    ``d_ic = max(||p - c_i||, d_s)``."""
+    dc = np.maximum(np.linalg.norm(p - centroid, axis=-1), d_s)
+    lam = count * schedule(dc) * khatib_f(dc, schedule.d0) / dc
+    return attraction(p, p_o, k_a) + lam[..., None] * (p - centroid)
+
+
+def angle_law(alpha_r: Array, theta_r_dot: Array, k_omega: float) -> Array:
+    """Angle law, Eq. (55), reconstructed [R-med]: ``ω = k_ω α_r + θ̇_r``."""
+    return k_omega * alpha_r + theta_r_dot
+
+
+def bearing_rate_analytic(force: Array, force_dot: Array) -> Array:
+    """``θ̇_r = (F_x Ḟ_y - F_y Ḟ_x) / ||F||²`` (Eq. 53, reconstructed)."""
+    n2 = np.sum(force**2, axis=-1)
+    cross = force[..., 0] * force_dot[..., 1] - force[..., 1] * force_dot[..., 0]
+    return cross / np.maximum(n2, 1e-300)
+
+
+def net_force_rate(p: Array, pdot: Array, k_a: float, schedule) -> Array:
+    """``Ḟ_i = -k_a ṗ_i + Σ_j J_ij (ṗ_i - ṗ_j)`` with the pair Jacobian of Eq. (11) (all pairs)."""
+    diff, d = pair_geometry(p)
+    jac = pair_jacobian(diff, d, schedule)
+    rel = pdot[..., :, None, :] - pdot[..., None, :, :]
+    return -k_a * pdot + np.einsum("...ijab,...ijb->...ia", jac, rel)
+
+
+@dataclass(frozen=True)
+class ClusterController:
+    """Cluster-stage controller parameters (frozen)."""
+
+    field: PairField
+    p_o: Array
+    k_a: float = 0.01
+    k: float = 5.0
+    k_omega: float = 2.0
+    v_max: float = 5.0
+    omega_max: float = np.pi / 2
+    v_nonneg: bool = False
+    form: str = "P"  # "P", "centroid", "G"
+    theta_rate: str = "previous"  # or "analytic"
+    force_deadband: float = 1e-3
+    d_s: float = 0.3
+    Tc: float = 0.05
+
+    def init(self, p0: Array, theta0: Array) -> dict[str, Array]:
+        b_n = theta0.shape
+        return {"theta_r": np.zeros(b_n), "valid": np.zeros(b_n, dtype=bool),
+                "v": np.zeros(b_n)}
+
+    def reset(self, state: dict[str, Array], members: Array) -> dict[str, Array]:
+        """Forget the previous bearing of batch ``members`` (used at the stage hand-off)."""
+        valid = state["valid"].copy()
+        valid[members] = False
+        return {**state, "valid": valid}
+
+    def _force(self, p: Array) -> Array:
+        f_rep = self.field.repulsion(p)
+        if self.form == "centroid":
+            count, centroid = self.field.neighbour_stats(p)
+            return centroid_lumped_force(p, self.p_o, self.k_a, count, centroid,
+                                         self.field.schedule, self.d_s)
+        return attraction(p, self.p_o, self.k_a) + f_rep
+
+    def step(self, state: dict[str, Array], t: float, p: Array, theta: Array
+             ) -> tuple[Array, dict[str, Array], dict[str, Any]]:
+        """One control sample: returns ``((v, ω), new_state, signals)``."""
+        if self.form == "G":
+            return self._step_g(state, p, theta)
+        force = self._force(p)
+        fnorm = np.linalg.norm(force, axis=-1)
+        active = fnorm >= self.force_deadband
+        theta_r = np.arctan2(force[..., 1], force[..., 0])
+        alpha_r = wrap(theta_r - theta)
+        v = velocity_law_p(force, theta, self.k)
+        if self.theta_rate == "analytic":
+            pdot = state["v"][..., None] * heading_vector(theta)
+            th_dot = bearing_rate_analytic(force, net_force_rate(p, pdot, self.k_a,
+                                                                 self.field.schedule))
+        else:
+            th_dot = np.where(state["valid"], wrap(theta_r - state["theta_r"]) / self.Tc, 0.0)
+        th_dot = np.where(active, th_dot, 0.0)
+        omega = np.where(active, angle_law(alpha_r, th_dot, self.k_omega), 0.0)
+        v, omega = clip_unicycle(v, omega, self.v_max, self.omega_max, self.v_nonneg)
+        new = {"theta_r": theta_r, "valid": active, "v": v}
+        signals = {"force": force, "alpha_r": alpha_r, "v_cmd": v, "omega_cmd": omega}
+        return np.stack([v, omega], axis=-1), new, signals
+
+    def _step_g(self, state: dict[str, Array], p: Array, theta: Array
+                ) -> tuple[Array, dict[str, Array], dict[str, Any]]:
+        """Geometric form G (MATH.md §4, [R-low]); classic go-to-goal outside the field."""
+        count, centroid = self.field.neighbour_stats(p)
+        inside = count > 0
+        rel_c = p - centroid
+        rho_c = np.linalg.norm(rel_c, axis=-1)
+        alpha_c = wrap(np.arctan2(rel_c[..., 1], rel_c[..., 0]) - theta)
+        rel_o = self.p_o - p
+        rho = np.linalg.norm(rel_o, axis=-1)
+        alpha = wrap(np.arctan2(rel_o[..., 1], rel_o[..., 0]) - theta)
+        v_in = self.k * rho_c * np.cos(alpha_c)
+        w_in = self.k_omega * alpha_c - v_in / np.maximum(rho_c, self.d_s) * np.sin(alpha_c)
+        v_out = self.k * self.k_a * rho * np.cos(alpha)
+        w_out = self.k_omega * alpha + self.k * self.k_a * np.sin(alpha) * np.cos(alpha)
+        v = np.where(inside, v_in, v_out)
+        omega = np.where(inside, w_in, w_out)
+        v, omega = clip_unicycle(v, omega, self.v_max, self.omega_max, self.v_nonneg)
+        force = attraction(p, self.p_o, self.k_a) + self.field.repulsion(p)
+        new = {**state, "v": v}
+        signals = {"force": force, "alpha_r": np.where(inside, alpha_c, alpha), "v_cmd": v,
+                   "omega_cmd": omega}
+        return np.stack([v, omega], axis=-1), new, signals

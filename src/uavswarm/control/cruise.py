@@ -1,0 +1,144 @@
+"""Cruising-stage controller (SPEC §3, Eqs. 27-37): equilibrium controller, reference governor
+and desired-position sliding-mode control with any registered reaching law.
+
+Step per control sample ``t_k`` (all arrays ``(B, N, dim)``):
+
+1. equilibrium controller (Sec. 3.3, reconstructed [R-low]):
+   ``p_d = p_O + (1/k_a) Σ_j F_rep,ij`` (variant ``C2``: ``p_d = p_O``);
+2. reference governor (*ours*): second-order command filter with speed limit,
+   ``p̈_r = 2ζω_f (sat_{v_cruise}((ω_f/2ζ)(p_d - p_r)) - ṗ_r)``, integrated exactly over ``T_c``;
+3. desired-position SMC (Eqs. 31-34, reconstructed [R-med]): ``e = p - p_r``,
+   ``s = c e + ė``, ``a_cmd = p̈_r - c ė + R(s)`` (``C2`` adds ``a_rep``), ``|a_cmd| ≤ a_max``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from uavswarm.models import saturate_norm
+from uavswarm.neighbors import PairField
+from uavswarm.reaching import reaching_laws
+
+Array = np.ndarray
+
+
+def equilibrium_reference(p_o: Array, f_rep: Array, k_a: float) -> Array:
+    """Equilibrium (formation-balancing) controller, SPEC §3, reconstructed [R-low]:
+    ``p_i^d = p_O + (1/k_a) Σ_j F_rep,ij`` -- where attraction balances the current repulsion."""
+    return p_o + f_rep / k_a
+
+
+def governor_acceleration(p_d: Array, p_r: Array, v_r: Array, omega_f: float, zeta: float,
+                          v_cruise: float) -> Array:
+    """Reference governor (*ours*): ``p̈_r = 2ζω_f (sat_{v_cruise}((ω_f/2ζ)(p_d - p_r)) - ṗ_r)``.
+
+    Linear second-order filter of natural frequency ``ω_f`` and damping ``ζ`` for small errors,
+    cruising at speed ``v_cruise`` for large ones."""
+    v_des = saturate_norm((omega_f / (2.0 * zeta)) * (p_d - p_r), v_cruise)
+    return 2.0 * zeta * omega_f * (v_des - v_r)
+
+
+def sliding_variable(e: Array, e_dot: Array, c: float) -> Array:
+    """Sliding surface, Eqs. (19)/(31), reconstructed [R-high]: ``s = c e + ė`` (per axis)."""
+    return c * e + e_dot
+
+
+def smc_acceleration(a_ref: Array, e_dot: Array, c: float, reach: Array) -> Array:
+    """Desired-position SMC, Eq. (34) in total-acceleration form, reconstructed [R-med]:
+    ``a_cmd = p̈_r - c ė + R(s)`` so that ``ṡ = R(s)`` when the command is not saturated.
+    The paper's split is ``u_i = a_cmd - a_O - a_r`` (:func:`paper_input`)."""
+    return a_ref - c * e_dot + reach
+
+
+def paper_input(a_cmd: Array, p: Array, p_o: Array, k_a: float, f_rep: Array, m: float = 1.0
+                ) -> Array:
+    """Eq. (34)'s control input ``u_i = a_cmd - a_O - a_r`` with ``a_O = k_a(p_O - p_i)`` and
+    ``a_r = (1/m) Σ_j F_rep,ij`` (Eq. 32)."""
+    return a_cmd - k_a * (p_o - p) - f_rep / m
+
+
+def lyapunov_s(s: Array) -> Array:
+    """Lyapunov function, Eq. (35), reconstructed [R-high]: ``V = ½ Σ_i s_iᵀ s_i`` (per member)."""
+    return 0.5 * np.sum(s**2, axis=(-1, -2))
+
+
+def heading_signals(p: Array, v: Array, p_o: Array) -> tuple[Array, Array, Array]:
+    """Heading, desired heading and heading error, Eqs. (28)-(30), reconstructed [R-high]:
+    ``θ = atan2(v_y, v_x)``, ``θ_d = atan2(y_O - y, x_O - x)``, ``e_θ = wrap(θ_d - θ)``."""
+    th = np.arctan2(v[..., 1], v[..., 0])
+    th_d = np.arctan2(p_o[..., 1] - p[..., 1], p_o[..., 0] - p[..., 0])
+    return th, th_d, wrap(th_d - th)
+
+
+def wrap(a: Array) -> Array:
+    """Wrap an angle to ``(-π, π]``."""
+    return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
+
+
+@dataclass(frozen=True)
+class CruiseController:
+    """Cruise-stage controller parameters (frozen); state lives in the dict returned by
+    :meth:`init`."""
+
+    field: PairField
+    p_o: Array
+    k_a: float = 0.01
+    c: float = 1.0
+    law: str = "clrco"
+    law_params: dict[str, float] = field(default_factory=dict)
+    a_max: float = 5.0
+    v_cruise: float = 10.0
+    omega_f: float = 0.5
+    zeta: float = 1.0
+    variant: str = "equilibrium"  # or "C2"
+    mass: float = 1.0
+    Tc: float = 0.05
+
+    def init(self, p0: Array, v0: Array) -> dict[str, Array]:
+        """Reference at rest at the initial positions; super-twisting integrator at zero."""
+        return {"p_r": p0.copy(), "v_r": np.zeros_like(v0), "w": np.zeros_like(p0)}
+
+    def step(self, state: dict[str, Array], t: float, p: Array, v: Array
+             ) -> tuple[Array, dict[str, Array], dict[str, Any]]:
+        """One control sample: returns ``(a_cmd, new_state, signals)``."""
+        f_rep = self.field.repulsion(p) / self.mass
+        if self.variant == "C2":
+            p_d = np.broadcast_to(self.p_o, p.shape)
+        else:
+            p_d = equilibrium_reference(self.p_o, f_rep * self.mass, self.k_a)
+        p_r, v_r = state["p_r"], state["v_r"]
+        a_r = governor_acceleration(p_d, p_r, v_r, self.omega_f, self.zeta, self.v_cruise)
+        e, e_dot = p - p_r, v - v_r
+        s = sliding_variable(e, e_dot, self.c)
+        law = reaching_laws[self.law]
+        w = state["w"]
+        if law.stateful:
+            reach, w_dot = law.fn(s, w=w, **self.law_params)
+            w = w + self.Tc * w_dot
+        else:
+            reach = law.fn(s, **self.law_params)
+        a_cmd = smc_acceleration(a_r, e_dot, self.c, reach)
+        if self.variant == "C2":
+            a_cmd = a_cmd + f_rep
+        a_cmd = saturate_norm(a_cmd, self.a_max)
+        new = {
+            "p_r": p_r + self.Tc * v_r + 0.5 * self.Tc**2 * a_r,
+            "v_r": v_r + self.Tc * a_r,
+            "w": w,
+        }
+        th, th_d, e_th = heading_signals(p, v, self.p_o)
+        signals = {
+            "s": s,
+            "a_cmd": a_cmd,
+            "u": paper_input(a_cmd, p, self.p_o, self.k_a, f_rep * self.mass, self.mass),
+            "p_ref": p_r,
+            "p_des": p_d,
+            "V": lyapunov_s(s),
+            "heading": th,
+            "heading_desired": th_d,
+            "heading_error": e_th,
+        }
+        return a_cmd, new, signals

@@ -1,0 +1,167 @@
+"""Sampled-data simulation engine (SPEC §5).
+
+A controller is sampled every control period ``T_c``; its command is held (zero-order hold)
+while the plant is integrated with ``n_sub`` classical RK4 substeps of ``T_c/n_sub``.  The batch
+dimension ``B`` (seeds or parameter points) runs through every array; each member draws its
+disturbances from its own seeded stream, so a member's result does not depend on the batch it
+runs in.
+
+Events: the minimum pairwise distance is checked at every control sample and a violation of
+``d_s`` is counted (collision); a non-finite state stops the run with :class:`SimulationError`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+from uavswarm.models import rk4_step
+
+Array = np.ndarray
+
+
+class SimulationError(RuntimeError):
+    """The simulation cannot go on (non-finite state)."""
+
+
+class Plant(Protocol):
+    dim: int
+
+    def rhs(self, x: Array, u: Any, d: Array) -> Array: ...
+    def positions(self, x: Array) -> Array: ...
+    def velocities(self, x: Array, u: Any = None) -> Array: ...
+
+
+StepFn = Callable[[dict, float, Array], tuple[Any, dict, dict[str, Array]]]
+"""``step(ctrl_state, t, x_measured) -> (command, ctrl_state, signals)``."""
+
+
+@dataclass(frozen=True)
+class Gust:
+    """An impulse at time ``t``: velocity change ``dv`` [m/s] (double-integrator states) and
+    position kick ``dp`` [m] (every state), on ``agents`` (``None`` = all)."""
+
+    t: float
+    dv: tuple[float, ...] | None = None
+    dp: tuple[float, ...] | None = None
+    agents: tuple[int, ...] | None = None
+
+
+@dataclass(frozen=True)
+class Disturbance:
+    """Seeded disturbances (SPEC §5).
+
+    ``wind``: constant input disturbance, one value per disturbance channel of the plant
+    (``plant.n_d``: acceleration [m/s²] on a double integrator, drift velocity [m/s] on a
+    unicycle); ``input_noise_std``: standard deviation (scalar or per channel) of white noise of
+    the same units, drawn once per control period and held; ``gusts``: impulses;
+    ``position_noise_std`` [m]: sensor noise on the positions the controller sees.
+    """
+
+    wind: tuple[float, ...] | None = None
+    input_noise_std: float | tuple[float, ...] = 0.0
+    gusts: tuple[Gust, ...] = ()
+    position_noise_std: float = 0.0
+
+
+@dataclass
+class SimResult:
+    """Recorded samples; arrays are ``(B, T, ...)`` with ``T`` recorded control samples.
+    Commands are among the controller's ``signals`` (``a_cmd``, ``v_cmd``, ``omega_cmd``)."""
+
+    t: Array
+    x: Array
+    signals: dict[str, Array]
+    min_distance: Array  # (B, n_samples) at every control sample
+    t_samples: Array  # times of min_distance
+    events: dict[str, Any] = field(default_factory=dict)
+
+
+def apply_gust(plant: Any, x: Array, g: Gust, dim: int) -> Array:
+    """Apply an impulse to the state (position slice and, if the plant has one, velocity)."""
+    x = x.copy()
+    sel = slice(None) if g.agents is None else list(g.agents)
+    if g.dp is not None:
+        x[:, sel, :dim] += np.asarray(g.dp, dtype=float)
+    if g.dv is not None and getattr(plant, "has_velocity_state", False):
+        vs = plant.velocity_slice
+        x[:, sel, vs] += np.asarray(g.dv, dtype=float)
+    return x
+
+
+def simulate(plant: Any, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: float, n_sub: int,
+             n_steps: int, rngs: list[np.random.Generator], disturbance: Disturbance,
+             min_distance: Callable[[Array], Array], d_s: float, record_every: int = 1,
+             pre_sample: Callable[[int, float, Array, dict], tuple[Array, dict]] | None = None,
+             progress: Callable[[int], None] | None = None) -> SimResult:
+    """Run ``n_steps`` control periods from ``x0`` (``(B, N, n_x)``) and record every
+    ``record_every``-th sample plus the last one.
+
+    ``pre_sample(k, t, x, ctrl_state) -> (x, ctrl_state)`` runs before each sample (stage
+    switches and hand-offs).  Raises :class:`SimulationError` on a non-finite state.
+    """
+    b, n, _ = x0.shape
+    dim = plant.dim
+    h = Tc / n_sub
+    x = np.array(x0, dtype=float)
+    n_d = getattr(plant, "n_d", dim)
+    wind = np.zeros(n_d) if disturbance.wind is None else np.asarray(disturbance.wind, float)
+    noise_std = np.broadcast_to(np.asarray(disturbance.input_noise_std, float), (n_d,))
+    gusts = sorted(disturbance.gusts, key=lambda g: g.t)
+    gi = 0
+    rec_t: list[float] = []
+    rec_x: list[Array] = []
+    rec_sig: dict[str, list[Array]] = {}
+    dmin = np.empty((b, n_steps + 1))
+    viol = np.zeros(b, dtype=int)
+    first_viol = np.full(b, np.nan)
+    for k in range(n_steps + 1):
+        t = k * Tc
+        while gi < len(gusts) and gusts[gi].t <= t + 1e-12:
+            x = apply_gust(plant, x, gusts[gi], dim)
+            gi += 1
+        if pre_sample is not None:
+            x, ctrl_state = pre_sample(k, t, x, ctrl_state)
+        x_meas = x
+        if disturbance.position_noise_std > 0:
+            noise = np.stack([r.standard_normal((n, dim)) for r in rngs])
+            x_meas = x.copy()
+            x_meas[..., :dim] += disturbance.position_noise_std * noise
+        u, ctrl_state, sig = step(ctrl_state, t, x_meas)
+        dm = min_distance(plant.positions(x))
+        dmin[:, k] = dm
+        bad = dm < d_s
+        viol += bad
+        first_viol = np.where(bad & np.isnan(first_viol), t, first_viol)
+        if k % record_every == 0 or k == n_steps:
+            rec_t.append(t)
+            rec_x.append(x.copy())
+            for key, val in sig.items():
+                rec_sig.setdefault(key, []).append(np.asarray(val).copy())
+        if progress is not None:
+            progress(k)
+        if k == n_steps:
+            break
+        d = np.broadcast_to(wind, (b, n, n_d))
+        if np.any(noise_std > 0):
+            noise = np.stack([r.standard_normal((n, n_d)) for r in rngs])
+            d = d + noise_std * noise
+        for _ in range(n_sub):
+            x = rk4_step(plant.rhs, x, u, d, h)
+        if not np.all(np.isfinite(x)):
+            bad_b, bad_i = np.nonzero(~np.all(np.isfinite(x), axis=-1))
+            raise SimulationError(
+                f"non-finite state at t = {t + Tc:.3f} s (batch member(s) "
+                f"{sorted(set(bad_b.tolist()))[:5]}, UAV(s) {sorted(set(bad_i.tolist()))[:5]}): "
+                "the closed loop diverged; lower the gains or Tc, or raise n_sub")
+    return SimResult(
+        t=np.asarray(rec_t),
+        x=np.stack(rec_x, axis=1),
+        signals={k: np.stack(v, axis=1) for k, v in rec_sig.items()},
+        min_distance=dmin,
+        t_samples=np.arange(n_steps + 1) * Tc,
+        events={"violation_samples": viol, "first_violation_time": first_viol},
+    )

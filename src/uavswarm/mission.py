@@ -1,0 +1,292 @@
+"""Scenario -> simulation: initial states, stage wiring and the cruise -> cluster mission.
+
+The mission (SPEC §5) runs the cruise stage (double integrators) until every UAV is within
+``r_switch`` of ``p_O`` (or every ``|s|`` is below a threshold), then hands each batch member
+over to the clustering stage (unicycles) with ``(p, v) -> (p, θ = atan2(v_y, v_x))``.  The batch
+members switch independently: the hybrid plant carries ``[x, y, v_x, v_y, θ]`` and each member's
+stage selects which model moves it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from uavswarm.config import ConfigError, Scenario
+from uavswarm.control.apf import ApfController
+from uavswarm.control.cluster import ClusterController, heading_vector
+from uavswarm.control.cruise import CruiseController
+from uavswarm.engine import Disturbance, Gust, SimResult, simulate
+from uavswarm.fields import PiecewiseAffine, make_schedule
+from uavswarm.models import DoubleIntegrator, Unicycle, double_integrator_rhs, unicycle_rhs
+from uavswarm.neighbors import PairField
+
+Array = np.ndarray
+
+
+# ------------------------------------------------------------------------------ hybrid plant
+@dataclass(frozen=True)
+class MissionPlant:
+    """Hybrid 2-D plant ``[x, y, v_x, v_y, θ]``.  The command is ``(a (B,N,2), vω (B,N,2),
+    stage (B,))``; disturbance channels ``[a_x, a_y]`` (cruise) and ``[d_x, d_y]`` (cluster)."""
+
+    dim: int = 2
+    has_velocity_state = True
+    velocity_slice = slice(2, 4)
+    n_d = 4
+
+    def rhs(self, x: Array, u: tuple[Array, Array, Array], d: Array) -> Array:
+        a, vw, stage = u
+        cruise = (stage == 0)[:, None, None]
+        di = double_integrator_rhs(x[..., :4], a, d[..., :2])
+        uni = unicycle_rhs(x[..., [0, 1, 4]], vw, d[..., 2:])
+        out_cruise = np.concatenate([di, np.zeros_like(x[..., :1])], axis=-1)
+        out_cluster = np.concatenate([uni[..., :2], np.zeros_like(x[..., 2:4]), uni[..., 2:]],
+                                     axis=-1)
+        return np.where(cruise, out_cruise, out_cluster)
+
+    def positions(self, x: Array) -> Array:
+        return x[..., :2]
+
+
+# ------------------------------------------------------------------------------ building blocks
+def schedule_of(cfg: Scenario) -> PiecewiseAffine:
+    f = cfg.field
+    return make_schedule(f.schedule, eta0=f.eta0, d_s=f.d_s, d0=f.d0, n=f.n_segments,
+                         rule=f.rule, table=f.table)
+
+
+def pair_field_of(cfg: Scenario) -> PairField:
+    return PairField(schedule_of(cfg), backend=cfg.field.backend)
+
+
+def seed_streams(seed: int) -> tuple[np.random.Generator, np.random.Generator]:
+    """Independent streams for the initial state and the disturbances of one run."""
+    a, b = np.random.SeedSequence(seed).spawn(2)
+    return np.random.default_rng(a), np.random.default_rng(b)
+
+
+def spaced_uniform(rng: np.random.Generator, n: int, center: Array, side: float,
+                   min_spacing: float, max_rounds: int = 200) -> Array:
+    """``n`` points uniform in a cube of side ``side`` about ``center``, redrawn until every
+    pair is at least ``min_spacing`` apart."""
+    dim = center.size
+    p = center + side * (rng.random((n, dim)) - 0.5)
+    if min_spacing <= 0 or n < 2:
+        return p
+    for _ in range(max_rounds):
+        pairs = cKDTree(p).query_pairs(min_spacing, output_type="ndarray")
+        if pairs.size == 0:
+            return p
+        redo = np.unique(pairs[:, 1])
+        p[redo] = center + side * (rng.random((redo.size, dim)) - 0.5)
+    raise ConfigError(f"cannot place {n} UAVs {min_spacing} m apart in a {side} m square: lower "
+                      "initial.min_spacing or raise initial.side")
+
+
+def initial_conditions(cfg: Scenario, rng: np.random.Generator) -> dict[str, Array]:
+    """Positions, velocities and headings of one run, from its initial-state stream."""
+    ini = cfg.initial
+    n, dim = cfg.n_agents, cfg.dim
+    p = spaced_uniform(rng, n, np.asarray(ini.center, float), ini.side, ini.min_spacing)
+    direction = rng.normal(size=(n, dim))
+    direction /= np.linalg.norm(direction, axis=-1, keepdims=True)
+    v = ini.speed * direction
+    if dim == 2:
+        if ini.heading == "random":
+            theta = rng.uniform(-np.pi, np.pi, n)
+        elif ini.heading == "target":
+            rel = np.asarray(cfg.field.p_o) - p
+            theta = np.arctan2(rel[:, 1], rel[:, 0])
+        else:
+            theta = np.arctan2(v[:, 1], v[:, 0]) if ini.speed > 0 else rng.uniform(-np.pi,
+                                                                                    np.pi, n)
+    else:
+        theta = np.zeros(n)
+    return {"p": p, "v": v, "theta": theta}
+
+
+def _gusts(cfg: Scenario) -> tuple[Gust, ...]:
+    return tuple(Gust(g.t, None if g.dv is None else tuple(g.dv),
+                      None if g.dp is None else tuple(g.dp),
+                      None if g.agents is None else tuple(g.agents))
+                 for g in cfg.disturbance.gusts)
+
+
+def disturbance_of(cfg: Scenario, stage: str) -> Disturbance:
+    dc = cfg.disturbance
+    acc = list(dc.wind_accel) if dc.wind_accel is not None else [0.0] * cfg.dim
+    drift = list(dc.wind_drift) if dc.wind_drift is not None else [0.0, 0.0]
+    if stage in ("cruise", "apf"):
+        wind, std = acc, dc.accel_noise_std
+    elif stage == "cluster":
+        wind, std = drift, dc.drift_noise_std
+    else:
+        wind = acc + drift
+        std = (dc.accel_noise_std,) * 2 + (dc.drift_noise_std,) * 2
+    return Disturbance(wind=tuple(wind), input_noise_std=std, gusts=_gusts(cfg),
+                       position_noise_std=dc.position_noise_std)
+
+
+def cruise_controller(cfg: Scenario, field: PairField) -> CruiseController:
+    c = cfg.cruise
+    return CruiseController(field=field, p_o=np.asarray(cfg.field.p_o, float), k_a=cfg.field.k_a,
+                            c=c.c, law=c.law, law_params=c.law_kwargs(), a_max=c.a_max,
+                            v_cruise=c.v_cruise, omega_f=c.omega_f, zeta=c.zeta,
+                            variant=c.variant, Tc=cfg.time.Tc)
+
+
+def cluster_controller(cfg: Scenario, field: PairField) -> ClusterController:
+    c = cfg.cluster
+    return ClusterController(field=field, p_o=np.asarray(cfg.field.p_o, float),
+                             k_a=cfg.field.k_a, k=c.k, k_omega=c.k_omega, v_max=c.v_max,
+                             omega_max=c.omega_max, v_nonneg=c.v_nonneg, form=c.form,
+                             theta_rate=c.theta_rate, force_deadband=c.force_deadband,
+                             d_s=cfg.field.d_s, Tc=cfg.time.Tc)
+
+
+# ------------------------------------------------------------------------------ running
+@dataclass
+class Run:
+    """A finished batch of runs of one scenario."""
+
+    cfg: Scenario
+    seeds: list[int]
+    result: SimResult
+    stage_names: tuple[str, ...]
+    switch_time: Array  # (B,), NaN if the member never switched (or single stage)
+
+
+CRUISE_SIGNALS = ("s", "a_cmd", "u", "p_ref", "p_des")
+CLUSTER_SIGNALS_VEC = ("force",)
+CLUSTER_SIGNALS_SCALAR = ("alpha_r", "v_cmd", "omega_cmd")
+
+
+def run_scenario(cfg: Scenario, seeds: list[int] | None = None,
+                 progress: Any = None) -> Run:
+    """Simulate ``cfg`` for each seed (one batch; default ``[cfg.seed]``)."""
+    seeds = [cfg.seed] if seeds is None else list(seeds)
+    streams = [seed_streams(s) for s in seeds]
+    ics = [initial_conditions(cfg, init) for init, _ in streams]
+    rngs = [dist for _, dist in streams]
+    p0 = np.stack([ic["p"] for ic in ics])
+    v0 = np.stack([ic["v"] for ic in ics])
+    th0 = np.stack([ic["theta"] for ic in ics])
+    field = pair_field_of(cfg)
+    b = len(seeds)
+    common = dict(Tc=cfg.time.Tc, n_sub=cfg.time.n_sub, n_steps=cfg.n_steps, rngs=rngs,
+                  disturbance=disturbance_of(cfg, cfg.stage), min_distance=field.min_distance,
+                  d_s=cfg.field.d_s, record_every=cfg.time.record_every, progress=progress)
+    switch_time = np.full(b, np.nan)
+    if cfg.stage in ("cruise", "apf"):
+        plant = DoubleIntegrator(cfg.dim)
+        ctrl = (cruise_controller(cfg, field) if cfg.stage == "cruise" else
+                ApfController(field, np.asarray(cfg.field.p_o, float), cfg.field.k_a,
+                              cfg.apf.damping, cfg.apf.a_max))
+        dim = cfg.dim
+
+        def step(cs: dict, t: float, x: Array) -> tuple[Any, dict, dict]:
+            return ctrl.step(cs, t, x[..., :dim], x[..., dim:])
+
+        x0 = np.concatenate([p0, v0], axis=-1)
+        res = simulate(plant, step, ctrl.init(p0, v0), x0, **common)
+        return Run(cfg, seeds, res, (cfg.stage,), switch_time)
+    if cfg.stage == "cluster":
+        plant_u = Unicycle()
+        ctrl_c = cluster_controller(cfg, field)
+
+        def step_c(cs: dict, t: float, x: Array) -> tuple[Any, dict, dict]:
+            return ctrl_c.step(cs, t, x[..., :2], x[..., 2])
+
+        x0 = np.concatenate([p0, th0[..., None]], axis=-1)
+        res = simulate(plant_u, step_c, ctrl_c.init(p0, th0), x0, **common)
+        return Run(cfg, seeds, res, ("cluster",), switch_time)
+    return _run_mission(cfg, seeds, field, p0, v0, th0, common, switch_time)
+
+
+def _run_mission(cfg: Scenario, seeds: list[int], field: PairField, p0: Array, v0: Array,
+                 th0: Array, common: dict, switch_time: Array) -> Run:
+    cruise = cruise_controller(cfg, field)
+    cluster = cluster_controller(cfg, field)
+    p_o = np.asarray(cfg.field.p_o, float)
+    b, n, _ = p0.shape
+    r_sw, s_th, mode = cfg.r_switch, cfg.mission.s_threshold, cfg.mission.switch
+    nan_v = np.full((b, n, 2), np.nan)
+    nan_s = np.full((b, n), np.nan)
+
+    def pre_sample(k: int, t: float, x: Array, cs: dict) -> tuple[Array, dict]:
+        stage = cs["stage"]
+        if np.all(stage == 1):
+            return x, cs
+        dist = np.linalg.norm(x[..., :2] - p_o, axis=-1)
+        in_radius = np.all(dist <= r_sw, axis=-1)
+        last_s = cs["last_s"]
+        sliding = np.all(np.abs(last_s) < s_th, axis=(-1, -2)) & (k > 0)
+        go = {"radius": in_radius, "sliding": sliding, "either": in_radius | sliding}[mode]
+        go = go & (stage == 0)
+        if not np.any(go):
+            return x, cs
+        x = x.copy()
+        v = x[go][..., 2:4]
+        speed = np.linalg.norm(v, axis=-1)
+        rel = p_o - x[go][..., :2]
+        theta = np.where(speed > 1e-9, np.arctan2(v[..., 1], v[..., 0]),
+                         np.arctan2(rel[..., 1], rel[..., 0]))
+        x[go, :, 4] = theta
+        new_stage = stage.copy()
+        new_stage[go] = 1
+        switch_time[go] = t
+        return x, {**cs, "stage": new_stage, "cluster": cluster.reset(cs["cluster"], go)}
+
+    def step(cs: dict, t: float, x: Array) -> tuple[Any, dict, dict]:
+        stage = cs["stage"]
+        p, v, th = x[..., :2], x[..., 2:4], x[..., 4]
+        sig: dict[str, Array] = {}
+        a = np.zeros((b, n, 2))
+        vw = np.zeros((b, n, 2))
+        cs = dict(cs)
+        in_cruise = (stage == 0)[:, None, None]
+        if np.any(stage == 0):
+            a, cs["cruise"], sc = cruise.step(cs["cruise"], t, p, v)
+            for key in CRUISE_SIGNALS:
+                sig[key] = np.where(in_cruise, sc[key], np.nan)
+            sig["V"] = np.where(stage == 0, sc["V"], np.nan)
+            cs["last_s"] = sc["s"]
+        else:
+            for key in CRUISE_SIGNALS:
+                sig[key] = nan_v
+            sig["V"] = np.full(b, np.nan)
+        if np.any(stage == 1):
+            vw, cs["cluster"], sl = cluster.step(cs["cluster"], t, p, th)
+            sig["force"] = np.where(in_cruise, np.nan, sl["force"])
+            for key in CLUSTER_SIGNALS_SCALAR:
+                sig[key] = np.where(in_cruise[..., 0], np.nan, sl[key])
+        else:
+            sig["force"] = nan_v
+            for key in CLUSTER_SIGNALS_SCALAR:
+                sig[key] = nan_s
+        sig["stage"] = stage.copy()
+        return (a, vw, stage.copy()), cs, sig
+
+    cs0 = {"stage": np.zeros(b, dtype=int), "cruise": cruise.init(p0, v0),
+           "cluster": cluster.init(p0, th0), "last_s": np.full((b, n, 2), np.inf)}
+    heading0 = np.arctan2(v0[..., 1], v0[..., 0])
+    x0 = np.concatenate([p0, v0, heading0[..., None]], axis=-1)
+    res = simulate(MissionPlant(), step, cs0, x0, pre_sample=pre_sample, **common)
+    return Run(cfg, seeds, res, ("cruise", "cluster"), switch_time)
+
+
+def velocities_of(run: Run) -> Array:
+    """Velocity vectors ``(B, T, N, 2|3)`` of every recorded sample."""
+    x, sig = run.result.x, run.result.signals
+    cfg = run.cfg
+    if cfg.stage in ("cruise", "apf"):
+        return x[..., cfg.dim:]
+    if cfg.stage == "cluster":
+        return sig["v_cmd"][..., None] * heading_vector(x[..., 2])
+    stage = run.result.signals["stage"][..., None, None]
+    v_cl = run.result.signals["v_cmd"][..., None] * heading_vector(x[..., 4])
+    return np.where(stage == 0, x[..., 2:4], np.nan_to_num(v_cl))
