@@ -136,6 +136,29 @@ class ApfConfig(Strict):
     a_max: float = Field(math.inf, gt=0, description="acceleration limit [m/s²]")
 
 
+class BaselineConfig(Strict):
+    """A registered baseline controller on double integrators (stage 'baseline')."""
+
+    name: str = Field("apf", description="baseline name (uavswarm.control.baselines)")
+    params: dict[str, Any] = Field(default_factory=dict, description="its parameters")
+
+    @model_validator(mode="after")
+    def _known(self) -> BaselineConfig:
+        from uavswarm.control.baselines import baselines
+
+        if self.name not in baselines:
+            raise ValueError(f"unknown baseline {self.name!r}; allowed: "
+                             f"{', '.join(baselines.names())}")
+        try:
+            baselines[self.name].params(**self.params)
+        except ValidationError as e:
+            err = e.errors()[0]
+            loc = ".".join(str(x) for x in err["loc"])
+            raise ValueError(f"params.{loc} = {err.get('input')!r}: {err['msg'].lower()} "
+                             f"(baseline {self.name!r})") from None
+        return self
+
+
 class MissionConfig(Strict):
     """Cruise -> cluster staging (SPEC §5)."""
 
@@ -198,7 +221,7 @@ class Scenario(Strict):
 
     name: str = Field("custom", description="scenario name")
     description: str = Field("", description="free text")
-    stage: Literal["mission", "cruise", "cluster", "apf"] = Field(
+    stage: Literal["mission", "cruise", "cluster", "apf", "baseline"] = Field(
         "mission", description="what to run")
     dim: Literal[2, 3] = Field(2, description="spatial dimension (3 for cruise/apf only)")
     n_agents: int = Field(20, ge=1, le=10_000_000, description="number of UAVs N")
@@ -208,6 +231,7 @@ class Scenario(Strict):
     cruise: CruiseConfig = Field(default_factory=CruiseConfig)
     cluster: ClusterConfig = Field(default_factory=ClusterConfig)
     apf: ApfConfig = Field(default_factory=ApfConfig)
+    baseline: BaselineConfig = Field(default_factory=BaselineConfig)
     mission: MissionConfig = Field(default_factory=MissionConfig)
     time: TimeConfig = Field(default_factory=TimeConfig)
     disturbance: DisturbanceConfig = Field(default_factory=DisturbanceConfig)
@@ -217,7 +241,7 @@ class Scenario(Strict):
     @model_validator(mode="after")
     def _consistent(self) -> Scenario:
         if self.dim == 3 and self.stage in ("mission", "cluster"):
-            raise ValueError(f"dim = 3 is only available for stage 'cruise' or 'apf', "
+            raise ValueError(f"dim = 3 is only available for double-integrator stages, "
                              f"not {self.stage!r}")
         for name, vec in (("initial.center", self.initial.center), ("field.p_o", self.field.p_o)):
             if len(vec) != self.dim:

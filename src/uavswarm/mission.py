@@ -17,6 +17,7 @@ from scipy.spatial import cKDTree
 
 from uavswarm.config import ConfigError, Scenario
 from uavswarm.control.apf import ApfController
+from uavswarm.control.baselines import baselines
 from uavswarm.control.cluster import ClusterController, heading_vector
 from uavswarm.control.cruise import CruiseController
 from uavswarm.engine import Disturbance, Gust, SimResult, simulate
@@ -120,7 +121,7 @@ def disturbance_of(cfg: Scenario, stage: str) -> Disturbance:
     dc = cfg.disturbance
     acc = list(dc.wind_accel) if dc.wind_accel is not None else [0.0] * cfg.dim
     drift = list(dc.wind_drift) if dc.wind_drift is not None else [0.0, 0.0]
-    if stage in ("cruise", "apf"):
+    if stage in ("cruise", "apf", "baseline"):
         wind, std = acc, dc.accel_noise_std
     elif stage == "cluster":
         wind, std = drift, dc.drift_noise_std
@@ -146,6 +147,17 @@ def cluster_controller(cfg: Scenario, field: PairField) -> ClusterController:
                              omega_max=c.omega_max, v_nonneg=c.v_nonneg, form=c.form,
                              theta_rate=c.theta_rate, force_deadband=c.force_deadband,
                              d_s=cfg.field.d_s, Tc=cfg.time.Tc)
+
+
+def double_integrator_controller(cfg: Scenario, field: PairField) -> Any:
+    """The controller of a double-integrator stage: cruise SMC, plain APF, or a baseline."""
+    p_o = np.asarray(cfg.field.p_o, float)
+    if cfg.stage == "cruise":
+        return cruise_controller(cfg, field)
+    if cfg.stage == "apf":
+        return ApfController(field, p_o, cfg.field.k_a, cfg.apf.damping, cfg.apf.a_max)
+    entry = baselines[cfg.baseline.name]
+    return entry.make(entry.params(**cfg.baseline.params), field, p_o, cfg.field.k_a)
 
 
 # ------------------------------------------------------------------------------ running
@@ -181,11 +193,9 @@ def run_scenario(cfg: Scenario, seeds: list[int] | None = None,
                   disturbance=disturbance_of(cfg, cfg.stage), min_distance=field.min_distance,
                   d_s=cfg.field.d_s, record_every=cfg.time.record_every, progress=progress)
     switch_time = np.full(b, np.nan)
-    if cfg.stage in ("cruise", "apf"):
+    if cfg.stage in ("cruise", "apf", "baseline"):
         plant = DoubleIntegrator(cfg.dim)
-        ctrl = (cruise_controller(cfg, field) if cfg.stage == "cruise" else
-                ApfController(field, np.asarray(cfg.field.p_o, float), cfg.field.k_a,
-                              cfg.apf.damping, cfg.apf.a_max))
+        ctrl = double_integrator_controller(cfg, field)
         dim = cfg.dim
 
         def step(cs: dict, t: float, x: Array) -> tuple[Any, dict, dict]:
@@ -283,7 +293,7 @@ def velocities_of(run: Run) -> Array:
     """Velocity vectors ``(B, T, N, 2|3)`` of every recorded sample."""
     x, sig = run.result.x, run.result.signals
     cfg = run.cfg
-    if cfg.stage in ("cruise", "apf"):
+    if cfg.stage in ("cruise", "apf", "baseline"):
         return x[..., cfg.dim:]
     if cfg.stage == "cluster":
         return sig["v_cmd"][..., None] * heading_vector(x[..., 2])
