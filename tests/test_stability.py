@@ -205,3 +205,17 @@ def test_small_seeded_kick_experiment():
     again = kick_experiment("fixed", [0, 1], **kw)
     assert np.array_equal(again["amp"]["rms"][0], out["amp"]["rms"][0])  # seeded
     assert outer_inner_ratio(np.arange(6.0), np.array([1, 1, 2, 2, 3, 3.0])) == 3.0
+
+
+def test_collinear_equilibrium_is_a_saddle_and_is_escaped():
+    """A line of UAVs through ``p_O`` is an equilibrium (by symmetry L-BFGS stays on it) but a
+    saddle of ``U``: the transverse negative stiffness wins there.  The settle escapes it."""
+    fixed = sched("fixed")
+    p0 = np.column_stack([np.linspace(-2, 2, 3), np.zeros(3)])
+    line = st.settle_equilibrium(p0, P_O, K_A, fixed, escape_saddles=0)
+    assert line.residual < 1e-12 and not line.is_minimum and line.n_negative == 1
+    lam = st.modes(st.linearize(line.p, P_O, K_A, fixed, C)).eigenvalues
+    assert np.sum(lam.real > 1e-9) == 1  # one unstable mode of Eq. (13)
+    eq = st.settle_equilibrium(p0, P_O, K_A, fixed)
+    assert eq.is_minimum and eq.residual < 1e-12 and eq.potential < line.potential
+    assert eq.info["saddle_escapes"] >= 1

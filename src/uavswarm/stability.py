@@ -160,10 +160,10 @@ class Equilibrium:
     """Result of :func:`settle_equilibrium`.
 
     ``p``: equilibrium positions ``(N, dim)``; ``residual``: ``max_i |F_i(p)|`` [m/s² at unit
-    mass]; ``potential``: ``U(p)``; ``hessian_eigs``: eigenvalues of ``K`` (ascending) with the
-    rigid-rotation direction projected out in 2-D (so one of them is the exact 0 of that
-    projection and is dropped); ``min_stiffness``: the smallest of them; ``is_minimum``: all of
-    them ``> -tol`` (otherwise a saddle); ``n_negative``: how many are ``< -tol``."""
+    mass]; ``potential``: ``U(p)``; ``hessian_eigs``: eigenvalues of ``K`` (ascending) on the
+    complement of the rigid rotation in 2-D (``2N - 1`` of them); ``min_stiffness``: the
+    smallest; ``is_minimum``: all ``> -tol`` (otherwise a saddle); ``n_negative``: how many are
+    ``< -tol``."""
 
     p: Array
     residual: float
@@ -177,24 +177,24 @@ class Equilibrium:
 
 
 def _hessian_check(p: Array, p_o: Array, k_a: float, schedule: PiecewiseAffine,
-                   tol: float) -> tuple[Array, float, bool, int]:
+                   tol: float) -> tuple[Array, float, bool, int, Array]:
     k = stiffness_matrix(p, p_o, k_a, schedule)
     k = 0.5 * (k + k.T)
     if p.shape[1] == 2:
         # Project out the rigid rotation (an exact symmetry): eigenvalues of K on its complement.
-        r = rigid_rotation(p, p_o)
-        q, _ = np.linalg.qr(np.column_stack([r, np.eye(k.shape[0])]))
-        basis = q[:, 1:]
-        eig = np.linalg.eigvalsh(basis.T @ k @ basis)
+        basis = rotation_free_basis(p, p_o)
+        eig, vec = np.linalg.eigh(basis.T @ k @ basis)
+        vec = basis @ vec
     else:
-        eig = np.linalg.eigvalsh(k)
+        eig, vec = np.linalg.eigh(k)
     n_neg = int(np.sum(eig < -tol))
-    return eig, float(eig[0]), n_neg == 0, n_neg
+    return eig, float(eig[0]), n_neg == 0, n_neg, vec[:, 0]
 
 
 def settle_equilibrium(p0: Array, p_o: Array, k_a: float, schedule: PiecewiseAffine, *,
                        gtol: float = 1e-12, max_iter: int = 20000, newton_steps: int = 20,
-                       tol: float = 1e-9) -> Equilibrium:
+                       tol: float = 1e-9, escape_saddles: int = 3,
+                       escape_step: float = 0.05) -> Equilibrium:
     """An equilibrium of Eq. (9), ``F_att + Σ_j F_rep = 0``, near ``p0`` (*ours*: the method).
 
     1. Minimise the swarm potential ``U`` (Eq. 45 swarm-level, :func:`swarm_potential`) with its
@@ -206,7 +206,9 @@ def settle_equilibrium(p0: Array, p_o: Array, k_a: float, schedule: PiecewiseAff
        ``max |F|``.  Along a near-free direction of stiffness ``k`` the position is only
        determined to ``residual / k``; that is inherent, not a solver failure.
     3. Check the Hessian ``K`` (rotation projected out): a minimum, or a saddle with
-       ``n_negative`` unstable directions.
+       ``n_negative`` unstable directions.  A saddle is left ``escape_saddles`` times at most by
+       a push of ``escape_step`` [m per UAV, RMS] along its most negative direction and steps
+       1-3 again (``info["saddle_escapes"]``); the last result is returned either way.
 
     Raises ``ValueError`` if two UAVs coincide."""
     p0 = np.asarray(p0, dtype=float)
@@ -221,9 +223,29 @@ def settle_equilibrium(p0: Array, p_o: Array, k_a: float, schedule: PiecewiseAff
         g = -net_force(p, p_o, k_a, schedule).ravel()
         return u, g
 
-    res = minimize(fun, p0.ravel(), jac=True, method="L-BFGS-B",
-                   options={"gtol": gtol, "ftol": 1e-15, "maxiter": max_iter, "maxcor": 30})
-    p = res.x.reshape(n, dim)
+    start = p0
+    escapes = 0
+    while True:
+        res = minimize(fun, start.ravel(), jac=True, method="L-BFGS-B",
+                       options={"gtol": gtol, "ftol": 1e-15, "maxiter": max_iter, "maxcor": 30})
+        p, resid, newton_used = _newton_polish(res.x.reshape(n, dim), p_o, k_a, schedule,
+                                               newton_steps)
+        eig, kmin, is_min, n_neg, vneg = _hessian_check(p, p_o, k_a, schedule, tol)
+        if is_min or escapes >= escape_saddles:
+            break
+        escapes += 1
+        start = p + escape_step * np.sqrt(n) * vneg.reshape(n, dim)
+    return Equilibrium(p=p, residual=resid, potential=float(swarm_potential(p, p_o, k_a,
+                                                                             schedule)),
+                       hessian_eigs=eig, min_stiffness=kmin, is_minimum=is_min,
+                       n_negative=n_neg, edge_clearance=edge_clearance(p, schedule),
+                       info={"optimizer": str(res.message), "nit": int(res.nit),
+                             "newton_steps": newton_used, "saddle_escapes": escapes})
+
+
+def _newton_polish(p: Array, p_o: Array, k_a: float, schedule: PiecewiseAffine,
+                   newton_steps: int) -> tuple[Array, float, int]:
+    n, dim = p.shape
     resid = float(np.max(np.linalg.norm(net_force(p, p_o, k_a, schedule), axis=-1)))
     newton_used = 0
     for _ in range(newton_steps):
@@ -247,14 +269,7 @@ def settle_equilibrium(p0: Array, p_o: Array, k_a: float, schedule: PiecewiseAff
             break
         p, resid = p_new, r_new
         newton_used += 1
-    eig, kmin, is_min, n_neg = _hessian_check(p, p_o, k_a, schedule, tol)
-    return Equilibrium(p=p, residual=resid, potential=float(swarm_potential(p, p_o, k_a,
-                                                                             schedule)),
-                       hessian_eigs=eig, min_stiffness=kmin, is_minimum=is_min,
-                       n_negative=n_neg, edge_clearance=edge_clearance(p, schedule),
-                       info={"optimizer": res.message if isinstance(res.message, str)
-                             else str(res.message), "nit": int(res.nit),
-                             "newton_steps": newton_used})
+    return p, resid, newton_used
 
 
 # --------------------------------------------------------------------------------------------

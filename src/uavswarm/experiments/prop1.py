@@ -168,7 +168,8 @@ def linear_analysis(cfg_or_params: Scenario | dict | None = None,
         n_d = p.size
         sys = control.ss(a, st.input_matrix(prm["n_agents"], 2, m),
                          np.hstack([np.eye(n_d), np.zeros((n_d, n_d))]), np.zeros((n_d, n_d)))
-        _, _, poles = control.damp(sys, doprint=False)
+        with np.errstate(divide="ignore", invalid="ignore"):  # ζ of the λ = 0 pole is 0/0
+            _, _, poles = control.damp(sys, doprint=False)
         gap = np.abs(np.asarray(poles)[:, None] - full.eigenvalues[None, :])
         out["control_pole_mismatch"] = float(max(gap.min(axis=0).max(), gap.min(axis=1).max()))
     except ImportError:  # pragma: no cover
