@@ -3,8 +3,12 @@
 :class:`PairField` answers the three questions the controllers and the engine ask of a swarm:
 the net repulsion on each UAV, the count and centroid of each UAV's repelling set
 ``R_i = {j ≠ i : d_ij ≤ d_0}``, and the minimum pairwise distance.  The ``allpairs`` backend is
-exact NumPy over all pairs (O(N²) memory and time, best for small N).  Other backends register
-in :data:`backends` and must give identical pair sets and forces.
+exact NumPy over all pairs (O(N²) memory and time, best for small N).  The ``celllist`` backend
+(:mod:`uavswarm.kernels`, numba, parallel) bins each batch member on a grid anchored at the
+bounding box of its current positions and sorts the UAVs by cell (CSR, no per-cell capacity): O(N)
+memory, O(N · neighbours) time, correct for any positions.  Both give bit-identical pair sets and
+forces equal to summation-order rounding (property-tested in ``tests/test_neighbors.py``).  Other
+backends register in :data:`backends` and must do the same.
 """
 
 from __future__ import annotations
@@ -52,6 +56,41 @@ backends.register("allpairs", Backend(repulsion, _allpairs_stats,
                                       _allpairs_min_distance))
 
 
+def _celllist_repulsion(p: Array, schedule: PiecewiseAffine) -> Array:
+    from uavswarm.kernels import repulsion_celllist
+
+    return repulsion_celllist(p, schedule.edges, schedule.a, schedule.b)
+
+
+def _celllist_stats(p: Array, d0: float) -> tuple[Array, Array]:
+    from uavswarm.kernels import neighbour_stats_celllist
+
+    return neighbour_stats_celllist(p, d0)
+
+
+def _celllist_min_distance(p: Array) -> Array:
+    from uavswarm.kernels import min_distance_celllist
+
+    return min_distance_celllist(p)
+
+
+backends.register("celllist", Backend(_celllist_repulsion, _celllist_stats,
+                                      _celllist_min_distance))
+
+
+def neighbour_pairs(p: Array, d0: float, backend: str = "celllist") -> Array:
+    """Every ordered pair ``(b, i, j)``, ``i ≠ j``, with ``d_ij ≤ d_0`` (the repelling sets),
+    ``(n_pairs, 3)`` int64 in lexicographic order; ``backend`` ``"allpairs"`` or ``"celllist"``."""
+    p = np.asarray(p, dtype=float)
+    pb = p.reshape((int(np.prod(p.shape[:-2])), *p.shape[-2:]))
+    if backend == "allpairs":
+        _, d = pair_geometry(pb)
+        return np.argwhere(d <= d0).astype(np.int64)
+    from uavswarm.kernels import neighbour_pairs_celllist
+
+    return neighbour_pairs_celllist(pb, d0)
+
+
 @dataclass(frozen=True)
 class PairField:
     """The repulsive pair field of a swarm with coefficient schedule ``schedule``."""
@@ -60,10 +99,7 @@ class PairField:
     backend: str = "auto"
 
     def _backend(self, n: int) -> Backend:
-        name = self.backend
-        if name == "auto":
-            name = "celllist" if n > AUTO_CELLLIST_N and "celllist" in backends else "allpairs"
-        return backends[name]
+        return backends[choose_backend(n, self.backend)]
 
     @property
     def d0(self) -> float:
@@ -84,3 +120,11 @@ class PairField:
 
 AUTO_CELLLIST_N = 400
 """Above this many agents ``backend="auto"`` uses the cell list (where it is installed)."""
+
+
+def choose_backend(n: int, backend: str = "auto") -> str:
+    """The backend ``backend="auto"`` picks for ``n`` UAVs: ``celllist`` above
+    :data:`AUTO_CELLLIST_N`, else ``allpairs``; any other name is returned as given."""
+    if backend != "auto":
+        return backend
+    return "celllist" if n > AUTO_CELLLIST_N and "celllist" in backends else "allpairs"

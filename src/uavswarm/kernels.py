@@ -1,0 +1,654 @@
+"""Numba kernels for the hot path at scale (issue 6): cell-list pair search, pair forces with any
+:class:`~uavswarm.fields.PiecewiseAffine` schedule, neighbour statistics, exact minimum distance,
+an O(N)-memory pair-distance sum, and fused clustering-stage controller / unicycle RK4 kernels.
+
+Every kernel takes batched positions ``(B, N, dim)`` (``dim`` 2 or 3) and runs in parallel with
+``numba.prange`` over cells of all batch members at once.
+
+Cell list (no box assumption, no fixed per-cell capacity)
+    Each batch member is binned on its own grid, anchored at the bounding box of its *current*
+    positions, with cell side ``h ≥ r`` for a search radius ``r``.  Cell ``(c_0, .., c_{dim-1})``
+    has the linear key ``Σ c_k Π_{l>k} n_l``; particles are sorted by key (a counting sort when
+    the grid has at most ``2N + 1024`` cells, else a stable merge sort of the keys), so every
+    cell is a contiguous run of the sorted particles (CSR), of any length.  The neighbour cells of
+    a cell that differ only in the last coordinate are consecutive keys, so the ``3^dim`` stencil
+    is ``3^{dim-1}`` contiguous ranges, each found by binary search in the sorted keys: no dense
+    grid array is needed, however large the extent.  The grid has at most ``2^28`` (2-D) or
+    ``2^20`` (3-D) cells per axis; beyond that ``h`` grows (still correct, coarser).  ``h`` carries
+    a relative margin of ``1e-6`` over ``r`` so floating-point rounding of the binning can never
+    place a pair with ``d ≤ r`` two cells apart.
+
+Pair predicate, identical to the all-pairs backend
+    ``d_ij = sqrt(Σ_k (p_ik - p_jk)²)`` (summed in axis order, as NumPy does) and
+    ``d_ij ≤ d_0``; ``η`` by the same segment rule as ``np.searchsorted(edges, d, "left")``; the
+    weight ``η(d) f(d) / d`` with ``f = (1/d - 1/d_0)/d²`` in the same operation order.  Pair
+    sets are therefore bit-identical; net forces agree to summation-order rounding.  Non-finite
+    positions send the whole batch member to one cell (exact brute force), so NaNs propagate as
+    they do in the all-pairs backend.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+# libgomp's default active wait makes every parallel region cost tens of ms as soon as the cores
+# are shared (measured: 60 ms per call on a loaded 2-core machine, 0.1 ms passive).  Must be set
+# before numba starts its OpenMP pool; a user's own setting wins.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+import numpy as np
+from numba import njit, prange
+
+Array = np.ndarray
+
+_OPTS = {"cache": True, "nogil": True, "error_model": "numpy"}
+MARGIN = 1.0 + 1e-6
+"""Relative margin of the cell side over the search radius."""
+REACH = 2
+"""Cells of side ``≥ d_0/REACH`` and a ``(2·REACH+1)^dim`` stencil for the cut-off searches
+(measured: 2 scans ~30 % fewer candidates than 1)."""
+DENSE_SLACK = 1024
+"""Counting sort when the grid has at most ``2N + DENSE_SLACK`` cells."""
+
+
+def max_cells_per_axis(dim: int) -> int:
+    """Largest number of cells per axis (keys stay in int64 and binning error ≪ ``MARGIN``)."""
+    return 2**28 if dim == 2 else 2**20
+
+
+# ============================================================================== cell list build
+@njit(**_OPTS)
+def _bin_member(p, r, limit, keys_out, order_out, ps_out, ncell_out):
+    """Bin one member ``p (N, dim)`` with search radius ``r``: fills sorted keys, the sorting
+    permutation, the sorted positions and cells per axis; returns the number of occupied cells
+    and the largest occupancy."""
+    n, dim = p.shape
+    lo = np.empty(dim)
+    hi = np.empty(dim)
+    finite = True
+    for k in range(dim):
+        lo[k] = np.inf
+        hi[k] = -np.inf
+    for i in range(n):
+        for k in range(dim):
+            x = p[i, k]
+            if not math.isfinite(x):
+                finite = False
+            if x < lo[k]:
+                lo[k] = x
+            if x > hi[k]:
+                hi[k] = x
+    ext = 0.0
+    if finite:
+        for k in range(dim):
+            e = hi[k] - lo[k]
+            if e > ext:
+                ext = e
+    h = r * MARGIN
+    if ext / limit > h:
+        h = (ext / limit) * MARGIN
+    keys = np.zeros(n, dtype=np.int64)
+    total = 1.0
+    if finite and h > 0.0 and math.isfinite(h):
+        for k in range(dim):
+            nc = np.int64((hi[k] - lo[k]) / h) + 1
+            ncell_out[k] = nc
+            total *= nc
+        for i in range(n):
+            key = np.int64(0)
+            for k in range(dim):
+                c = np.int64((p[i, k] - lo[k]) / h)
+                if c >= ncell_out[k]:
+                    c = ncell_out[k] - 1
+                key = key * ncell_out[k] + c
+            keys[i] = key
+    else:  # everything in one cell: exact brute force (coincident or non-finite)
+        for k in range(dim):
+            ncell_out[k] = 1
+    if total <= 2.0 * n + DENSE_SLACK:
+        nt = np.int64(total)
+        counts = np.zeros(nt + 1, dtype=np.int64)
+        for i in range(n):
+            counts[keys[i] + 1] += 1
+        for c in range(nt):
+            counts[c + 1] += counts[c]
+        for i in range(n):
+            s = counts[keys[i]]
+            counts[keys[i]] = s + 1
+            order_out[s] = i
+    else:
+        order = np.argsort(keys, kind="mergesort")
+        for s in range(n):
+            order_out[s] = order[s]
+    n_occ = 0
+    run = 0
+    max_occ = 0
+    prev = np.int64(-1)
+    for s in range(n):
+        i = order_out[s]
+        kk = keys[i]
+        keys_out[s] = kk
+        for k in range(dim):
+            ps_out[s, k] = p[i, k]
+        if kk != prev:
+            n_occ += 1
+            run = 1
+            prev = kk
+        else:
+            run += 1
+        if run > max_occ:
+            max_occ = run
+    return n_occ, max_occ
+
+
+@njit(parallel=True, **_OPTS)
+def build_cells(p, r):
+    """Cell lists of every batch member; ``r`` is a per-member search radius ``(B,)``.
+
+    Returns ``(keys, order, ps, ncell, cell_b, cell_lo, cell_hi, max_occ)``: sorted keys
+    ``(B, N)``, permutation ``(B, N)`` (sorted slot -> agent), sorted positions ``(B, N, dim)``,
+    cells per axis ``(B, dim)``, and for every occupied cell of every member its member and its
+    run ``[lo, hi)`` of sorted slots; ``max_occ (B,)`` is the largest cell occupancy.
+    """
+    b_n, n, dim = p.shape
+    limit = 2**28 if dim == 2 else 2**20
+    keys = np.empty((b_n, n), dtype=np.int64)
+    order = np.empty((b_n, n), dtype=np.int64)
+    ps = np.empty((b_n, n, dim))
+    ncell = np.empty((b_n, dim), dtype=np.int64)
+    n_occ = np.empty(b_n, dtype=np.int64)
+    max_occ = np.empty(b_n, dtype=np.int64)
+    for b in prange(b_n):
+        no, mo = _bin_member(p[b], r[b], limit, keys[b], order[b], ps[b], ncell[b])
+        n_occ[b] = no
+        max_occ[b] = mo
+    off = np.zeros(b_n + 1, dtype=np.int64)
+    for b in range(b_n):
+        off[b + 1] = off[b] + n_occ[b]
+    u = off[b_n]
+    cell_b = np.empty(u, dtype=np.int64)
+    cell_lo = np.empty(u, dtype=np.int64)
+    cell_hi = np.empty(u, dtype=np.int64)
+    for b in prange(b_n):
+        c = off[b] - 1
+        prev = np.int64(-1)
+        for s in range(n):
+            if s == 0 or keys[b, s] != prev:
+                c += 1
+                cell_b[c] = b
+                cell_lo[c] = s
+                prev = keys[b, s]
+            cell_hi[c] = s + 1
+    return keys, order, ps, ncell, cell_b, cell_lo, cell_hi, max_occ
+
+
+@njit(inline="always", **_OPTS)
+def _lower_bound(a, x):
+    lo = 0
+    hi = a.size
+    while lo < hi:
+        mid = (lo + hi) >> 1
+        if a[mid] < x:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
+@njit(**_OPTS)
+def _stencil(keys_b, ncell_b, key, reach, ranges):
+    """Fill ``ranges`` with the sorted-slot ranges of the cells within ``reach`` cells (per axis)
+    of cell ``key``: one contiguous range per row of the leading axes; returns how many."""
+    dim = ncell_b.size
+    nl = ncell_b[dim - 1]
+    cl = key % nl
+    rest = key // nl
+    lo_l = max(cl - reach, 0)
+    hi_l = min(cl + reach, nl - 1)
+    m = 0
+    if dim == 2:
+        for a0 in range(max(rest - reach, 0), min(rest + reach, ncell_b[0] - 1) + 1):
+            base = a0 * nl
+            ranges[m, 0] = _lower_bound(keys_b, base + lo_l)
+            ranges[m, 1] = _lower_bound(keys_b, base + hi_l + 1)
+            m += 1
+    else:
+        c1 = rest % ncell_b[1]
+        c0 = rest // ncell_b[1]
+        for a0 in range(max(c0 - reach, 0), min(c0 + reach, ncell_b[0] - 1) + 1):
+            for a1 in range(max(c1 - reach, 0), min(c1 + reach, ncell_b[1] - 1) + 1):
+                base = (a0 * ncell_b[1] + a1) * nl
+                ranges[m, 0] = _lower_bound(keys_b, base + lo_l)
+                ranges[m, 1] = _lower_bound(keys_b, base + hi_l + 1)
+                m += 1
+    return m
+
+
+@njit(inline="always", **_OPTS)
+def _eta(d, edges, a, b, lut, inv_bw):
+    """``η(d)`` of a piecewise-affine schedule, segment ``k`` exactly as
+    ``np.searchsorted(edges, d, "left")`` (``edges[k-1] < d ≤ edges[k]``): a look-up table on a
+    grid finer than the narrowest segment gives the start, a short exact walk the answer."""
+    m = edges.size
+    t = int(d * inv_bw)
+    if t >= lut.size:
+        t = lut.size - 1
+    k = lut[t]
+    while k > 0 and edges[k - 1] >= d:
+        k -= 1
+    while k < m and edges[k] < d:
+        k += 1
+    if k == m:
+        return 0.0
+    return a[k] + b[k] * d
+
+
+def schedule_lut(edges: Array, max_size: int = 4096) -> tuple[Array, float]:
+    """Look-up table of :func:`_eta`: ``lut[t] = #{edges < t·w}`` on a grid of step ``w`` no
+    wider than the narrowest segment (capped at ``max_size`` entries; the walk stays exact)."""
+    edges = np.asarray(edges, np.float64)
+    widths = np.diff(np.concatenate([[0.0], edges]))
+    w = max(float(widths.min()), float(edges[-1]) / max_size)
+    grid = np.arange(int(edges[-1] / w) + 2) * w
+    return np.searchsorted(edges, grid, side="left").astype(np.int64), 1.0 / w
+
+
+# ============================================================================== pair kernels
+@njit(parallel=True, **_OPTS)
+def _repulsion_cells_3d(keys, ps, ncell, cell_b, cell_lo, cell_hi, reach, edges, a, b, lut,
+                        inv_bw, d0, out_sorted):
+    dim = 3
+    pre = d0 * d0 * (1.0 + 1e-9)
+    inv_d0 = 1.0 / d0
+    for c in prange(cell_b.size):
+        bm = cell_b[c]
+        ranges = np.empty(((2 * reach + 1) ** (dim - 1), 2), dtype=np.int64)
+        m = _stencil(keys[bm], ncell[bm], keys[bm, cell_lo[c]], reach, ranges)
+        pb = ps[bm]
+        for i in range(cell_lo[c], cell_hi[c]):
+            xi = pb[i, 0]
+            yi = pb[i, 1]
+            zi = pb[i, 2]
+            ax = 0.0
+            ay = 0.0
+            az = 0.0
+            for q in range(m):
+                for j in range(ranges[q, 0], ranges[q, 1]):
+                    dx = xi - pb[j, 0]
+                    dy = yi - pb[j, 1]
+                    dz = zi - pb[j, 2]
+                    d2 = dx * dx + dy * dy + dz * dz
+                    if d2 > pre or j == i:
+                        continue
+                    d = math.sqrt(d2)
+                    if d <= d0:
+                        inv = 1.0 / d
+                        w = _eta(d, edges, a, b, lut, inv_bw) * (inv - inv_d0) * (inv * inv * inv)
+                        ax += w * dx
+                        ay += w * dy
+                        az += w * dz
+            out_sorted[bm, i, 0] = ax
+            out_sorted[bm, i, 1] = ay
+            out_sorted[bm, i, 2] = az
+
+
+@njit(parallel=True, **_OPTS)
+def _repulsion_cells_2d(keys, ps, ncell, cell_b, cell_lo, cell_hi, reach, edges, a, b, lut,
+                        inv_bw, d0, out_sorted):
+    pre = d0 * d0 * (1.0 + 1e-9)
+    inv_d0 = 1.0 / d0
+    for c in prange(cell_b.size):
+        bm = cell_b[c]
+        ranges = np.empty((2 * reach + 1, 2), dtype=np.int64)
+        m = _stencil(keys[bm], ncell[bm], keys[bm, cell_lo[c]], reach, ranges)
+        pb = ps[bm]
+        for i in range(cell_lo[c], cell_hi[c]):
+            xi = pb[i, 0]
+            yi = pb[i, 1]
+            ax = 0.0
+            ay = 0.0
+            for q in range(m):
+                for j in range(ranges[q, 0], ranges[q, 1]):
+                    dx = xi - pb[j, 0]
+                    dy = yi - pb[j, 1]
+                    d2 = dx * dx + dy * dy
+                    if d2 > pre or j == i:
+                        continue
+                    d = math.sqrt(d2)
+                    if d <= d0:
+                        inv = 1.0 / d
+                        w = _eta(d, edges, a, b, lut, inv_bw) * (inv - inv_d0) * (inv * inv * inv)
+                        ax += w * dx
+                        ay += w * dy
+            out_sorted[bm, i, 0] = ax
+            out_sorted[bm, i, 1] = ay
+
+
+@njit(parallel=True, **_OPTS)
+def _stats_cells(keys, ps, ncell, cell_b, cell_lo, cell_hi, reach, d0, count_sorted, sum_sorted):
+    dim = ps.shape[2]
+    for c in prange(cell_b.size):
+        bm = cell_b[c]
+        ranges = np.empty(((2 * reach + 1) ** (dim - 1), 2), dtype=np.int64)
+        m = _stencil(keys[bm], ncell[bm], keys[bm, cell_lo[c]], reach, ranges)
+        acc = np.empty(dim)
+        for i in range(cell_lo[c], cell_hi[c]):
+            cnt = 0
+            for k in range(dim):
+                acc[k] = 0.0
+            for q in range(m):
+                for j in range(ranges[q, 0], ranges[q, 1]):
+                    if j == i:
+                        continue
+                    d2 = 0.0
+                    for k in range(dim):
+                        dk = ps[bm, i, k] - ps[bm, j, k]
+                        d2 += dk * dk
+                    if math.sqrt(d2) <= d0:
+                        cnt += 1
+                        for k in range(dim):
+                            acc[k] += ps[bm, j, k]
+            count_sorted[bm, i] = cnt
+            for k in range(dim):
+                sum_sorted[bm, i, k] = acc[k]
+
+
+@njit(parallel=True, **_OPTS)
+def _min_cells(keys, ps, ncell, cell_b, cell_lo, cell_hi, reach, cell_min):
+    dim = ps.shape[2]
+    for c in prange(cell_b.size):
+        bm = cell_b[c]
+        ranges = np.empty(((2 * reach + 1) ** (dim - 1), 2), dtype=np.int64)
+        m = _stencil(keys[bm], ncell[bm], keys[bm, cell_lo[c]], reach, ranges)
+        best = np.inf
+        for i in range(cell_lo[c], cell_hi[c]):
+            for q in range(m):
+                for j in range(max(ranges[q, 0], i + 1), ranges[q, 1]):
+                    d2 = 0.0
+                    for k in range(dim):
+                        dk = ps[bm, i, k] - ps[bm, j, k]
+                        d2 += dk * dk
+                    d = math.sqrt(d2)
+                    if d < best or d != d:
+                        best = d
+        cell_min[c] = best
+
+
+@njit(parallel=True, **_OPTS)
+def _count_pairs_cells(keys, ps, ncell, cell_b, cell_lo, cell_hi, reach, r, counts):
+    dim = ps.shape[2]
+    for c in prange(cell_b.size):
+        bm = cell_b[c]
+        ranges = np.empty(((2 * reach + 1) ** (dim - 1), 2), dtype=np.int64)
+        m = _stencil(keys[bm], ncell[bm], keys[bm, cell_lo[c]], reach, ranges)
+        cnt = 0
+        for i in range(cell_lo[c], cell_hi[c]):
+            for q in range(m):
+                for j in range(ranges[q, 0], ranges[q, 1]):
+                    if j == i:
+                        continue
+                    d2 = 0.0
+                    for k in range(dim):
+                        dk = ps[bm, i, k] - ps[bm, j, k]
+                        d2 += dk * dk
+                    if math.sqrt(d2) <= r:
+                        cnt += 1
+        counts[c] = cnt
+
+
+@njit(parallel=True, **_OPTS)
+def _fill_pairs_cells(keys, order, ps, ncell, cell_b, cell_lo, cell_hi, reach, r, offsets, out):
+    dim = ps.shape[2]
+    for c in prange(cell_b.size):
+        bm = cell_b[c]
+        ranges = np.empty(((2 * reach + 1) ** (dim - 1), 2), dtype=np.int64)
+        m = _stencil(keys[bm], ncell[bm], keys[bm, cell_lo[c]], reach, ranges)
+        w = offsets[c]
+        for i in range(cell_lo[c], cell_hi[c]):
+            for q in range(m):
+                for j in range(ranges[q, 0], ranges[q, 1]):
+                    if j == i:
+                        continue
+                    d2 = 0.0
+                    for k in range(dim):
+                        dk = ps[bm, i, k] - ps[bm, j, k]
+                        d2 += dk * dk
+                    if math.sqrt(d2) <= r:
+                        out[w, 0] = bm
+                        out[w, 1] = order[bm, i]
+                        out[w, 2] = order[bm, j]
+                        w += 1
+
+
+@njit(parallel=True, **_OPTS)
+def _unsort_vec(order, sorted_vals, out):
+    b_n, n, dim = sorted_vals.shape
+    for b in prange(b_n):
+        for s in range(n):
+            i = order[b, s]
+            for k in range(dim):
+                out[b, i, k] = sorted_vals[b, s, k]
+
+
+@njit(parallel=True, **_OPTS)
+def _unsort_scalar(order, sorted_vals, out):
+    b_n, n = sorted_vals.shape
+    for b in prange(b_n):
+        for s in range(n):
+            out[b, order[b, s]] = sorted_vals[b, s]
+
+
+# ============================================================================== Python drivers
+def _as_batch(p: Array) -> tuple[Array, tuple[int, ...]]:
+    p = np.asarray(p, dtype=np.float64)
+    lead = p.shape[:-2]
+    return np.ascontiguousarray(p.reshape((int(np.prod(lead)), *p.shape[-2:]))), lead
+
+
+def repulsion_celllist(p: Array, edges: Array, a: Array, b: Array) -> Array:
+    """Net repulsion ``Σ_{j: d_ij ≤ d_0} η(d_ij) f(d_ij) (p_i - p_j)/d_ij`` on every UAV,
+    ``(..., N, dim)``, for the schedule table ``(edges, a, b)`` (``d_0 = edges[-1]``)."""
+    pb, _lead = _as_batch(p)
+    bn, n, dim = pb.shape
+    out = np.zeros_like(pb)
+    if n >= 2:
+        d0 = float(edges[-1])
+        keys, order, ps, ncell, cb, clo, chi, _ = build_cells(pb, np.full(bn, d0 / REACH))
+        out_s = np.empty_like(pb)
+        kern = _repulsion_cells_2d if dim == 2 else _repulsion_cells_3d
+        lut, inv_bw = schedule_lut(edges)
+        kern(keys, ps, ncell, cb, clo, chi, REACH, np.asarray(edges, np.float64),
+             np.asarray(a, np.float64), np.asarray(b, np.float64), lut, inv_bw, d0, out_s)
+        _unsort_vec(order, out_s, out)
+    return out.reshape(p.shape)
+
+
+def neighbour_stats_celllist(p: Array, d0: float) -> tuple[Array, Array]:
+    """``(|R_i|, c_i)``: number and centroid of the UAVs within ``d_0`` of each UAV
+    (``c_i = p_i`` when ``R_i`` is empty)."""
+    pb, lead = _as_batch(p)
+    bn, n, _dim = pb.shape
+    count = np.zeros((bn, n), dtype=np.int64)
+    s = np.zeros_like(pb)
+    if n >= 2:
+        keys, order, ps, ncell, cb, clo, chi, _ = build_cells(pb, np.full(bn, d0 / REACH))
+        cnt_s = np.empty((bn, n), dtype=np.int64)
+        sum_s = np.empty_like(pb)
+        _stats_cells(keys, ps, ncell, cb, clo, chi, REACH, float(d0), cnt_s, sum_s)
+        _unsort_scalar(order, cnt_s, count)
+        _unsort_vec(order, sum_s, s)
+    centroid = np.where(count[..., None] > 0, s / np.maximum(count, 1)[..., None], pb)
+    return count.reshape((*lead, n)), centroid.reshape(p.shape)
+
+
+MAX_OCCUPANCY = 32
+"""The exact minimum-distance search shrinks its cells until no cell holds more UAVs than this."""
+
+
+def min_distance_celllist(p: Array) -> Array:
+    """Exact ``min_{i<j} d_ij`` per batch member (``inf`` if ``N < 2``, NaN for non-finite
+    positions), for any positions, in O(N log N) time and O(N) memory.
+
+    Search radius ``r`` per member, starting at the mean spacing ``L / N^{1/dim}`` (``L`` the
+    bounding-box extent): while some cell holds more than :data:`MAX_OCCUPANCY` UAVs, ``r`` is
+    divided by 4 (pigeonhole: a crowded cell holds a close pair); then all pairs in adjacent
+    cells are scanned, and if the closest of them is within ``r`` it is the exact minimum (every
+    pair within ``r`` is in adjacent cells); otherwise ``r`` grows 4-fold (the cells then stay
+    sparse, since all pairs are farther apart than ``r/4``).
+    """
+    pb, lead = _as_batch(p)
+    bn, n, dim = pb.shape
+    if n < 2:
+        return np.full(lead, np.inf)
+    res = np.full(bn, np.inf)
+    finite = np.isfinite(pb).all(axis=(1, 2))
+    res[~finite] = np.nan
+    idx = np.flatnonzero(finite)
+    if idx.size == 0:
+        return res.reshape(lead)
+    q = pb[idx]
+    ext = np.max(q.max(axis=1) - q.min(axis=1), axis=-1)
+    floor = ext / max_cells_per_axis(dim)
+    r = np.maximum(ext / n ** (1.0 / dim), floor)
+    # phase 1: shrink crowded grids
+    for _ in range(64):
+        *_, max_occ = build_cells(q, r)
+        crowded = (max_occ > MAX_OCCUPANCY) & (r > floor * 4.0) & (r > 0)
+        if not crowded.any():
+            break
+        r = np.where(crowded, r / 4.0, r)
+    # phase 2: scan; grow until the closest candidate is within r
+    todo = np.ones(idx.size, dtype=bool)
+    out = np.full(idx.size, np.inf)
+    while todo.any():
+        sub = np.flatnonzero(todo)
+        keys, _order, ps, ncell, cb, clo, chi, _ = build_cells(q[sub], r[sub])
+        cmin = np.empty(cb.size)
+        _min_cells(keys, ps, ncell, cb, clo, chi, 1, cmin)
+        mins = np.full(sub.size, np.inf)
+        np.minimum.at(mins, cb, cmin)
+        # exact once the closest candidate is within r, or the grid is at most 2 cells wide
+        ok = (mins <= r[sub]) | (r[sub] >= ext[sub]) | np.isnan(mins)
+        out[sub[ok]] = mins[ok]
+        todo[sub[ok]] = False
+        r[sub[~ok]] *= 4.0
+    res[idx] = out
+    return res.reshape(lead)
+
+
+def neighbour_pairs_celllist(p: Array, r: float) -> Array:
+    """All ordered pairs ``(b, i, j)``, ``i ≠ j``, with ``d_ij ≤ r``; ``(n_pairs, 3)`` int64,
+    sorted lexicographically."""
+    pb, _ = _as_batch(p)
+    bn, n, _dim = pb.shape
+    if n < 2:
+        return np.empty((0, 3), dtype=np.int64)
+    keys, order, ps, ncell, cb, clo, chi, _ = build_cells(pb, np.full(bn, r / REACH))
+    counts = np.empty(cb.size, dtype=np.int64)
+    _count_pairs_cells(keys, ps, ncell, cb, clo, chi, REACH, float(r), counts)
+    offsets = np.concatenate([[0], np.cumsum(counts)])
+    out = np.empty((int(offsets[-1]), 3), dtype=np.int64)
+    _fill_pairs_cells(keys, order, ps, ncell, cb, clo, chi, REACH, float(r), offsets[:-1], out)
+    return out[np.lexsort((out[:, 2], out[:, 1], out[:, 0]))]
+
+
+# ============================================================ all-pairs sums in O(N) memory
+@njit(parallel=True, **_OPTS)
+def _pair_distance_sum(p, out):
+    b_n, n, dim = p.shape
+    part = np.zeros((b_n, n))
+    for t in prange(b_n * n):
+        b = t // n
+        i = t % n
+        s = 0.0
+        for j in range(i + 1, n):
+            d2 = 0.0
+            for k in range(dim):
+                dk = p[b, i, k] - p[b, j, k]
+                d2 += dk * dk
+            s += math.sqrt(d2)
+        part[b, i] = s
+    for b in range(b_n):
+        out[b] = part[b].sum()
+
+
+def pair_distance_sum(p: Array) -> Array:
+    """``Σ_{i<j} d_ij`` per batch member without an N×N matrix (O(N²) time, O(N) memory):
+    the denominators of the clustering metrics ``C = 1/Σ d_ij`` and ``C̄ = 1/mean d_ij``."""
+    pb, lead = _as_batch(p)
+    out = np.empty(pb.shape[0])
+    _pair_distance_sum(pb, out)
+    return out.reshape(lead)
+
+
+# ============================================================================== fused stage kernels
+@njit(inline="always", **_OPTS)
+def _wrap(a):
+    """Wrap an angle to ``(-π, π]`` (as ``uavswarm.control.cruise.wrap``)."""
+    return math.pi - (math.pi - a) % (2.0 * math.pi)
+
+
+@njit(parallel=True, **_OPTS)
+def cluster_step_p(force, theta, theta_r_prev, valid_prev, k, k_omega, v_max, omega_max,
+                   v_nonneg, deadband, tc, v_out, omega_out, theta_r_out, alpha_out, active_out):
+    """Clustering-stage controller, form P with ``θ̇_r`` from the previous sample, fused
+    (SPEC §4; same math as ``ClusterController.step``): ``v = k F·h``, ``θ_r = atan2(F_y, F_x)``,
+    ``α_r = wrap(θ_r - θ)``, ``ω = k_ω α_r + θ̇_r`` outside the dead-band ``||F|| < F_db``
+    (``ω = 0`` inside), then the input limits.  Arrays ``(B, N)`` (``force (B, N, 2)``)."""
+    b_n, n = theta.shape
+    for t in prange(b_n * n):
+        b = t // n
+        i = t % n
+        fx = force[b, i, 0]
+        fy = force[b, i, 1]
+        th = theta[b, i]
+        fn = math.sqrt(fx * fx + fy * fy)
+        act = fn >= deadband
+        thr = math.atan2(fy, fx)
+        al = _wrap(thr - th)
+        v = k * (fx * math.cos(th) + fy * math.sin(th))
+        thd = _wrap(thr - theta_r_prev[b, i]) / tc if valid_prev[b, i] else 0.0
+        w = k_omega * al + thd if act else 0.0
+        lo = 0.0 if v_nonneg else -v_max
+        v_out[b, i] = min(max(v, lo), v_max)
+        omega_out[b, i] = min(max(w, -omega_max), omega_max)
+        theta_r_out[b, i] = thr
+        alpha_out[b, i] = al
+        active_out[b, i] = act
+
+
+@njit(parallel=True, **_OPTS)
+def unicycle_rk4(x, vw, dist, h, n_sub, out):
+    """``n_sub`` classical RK4 steps of the unicycle ``ẋ = v cos θ + d_x``, ``ẏ = v sin θ + d_y``,
+    ``θ̇ = ω`` with ``(v, ω)`` and the drift ``d`` held; ``x (B, N, 3)``, ``vw, dist (B, N, 2)``.
+    The same stages as :func:`uavswarm.models.rk4_step` on :func:`unicycle_rhs`, per UAV."""
+    b_n, n, _ = x.shape
+    for t in prange(b_n * n):
+        b = t // n
+        i = t % n
+        px = x[b, i, 0]
+        py = x[b, i, 1]
+        th = x[b, i, 2]
+        v = vw[b, i, 0]
+        w = vw[b, i, 1]
+        dx = dist[b, i, 0]
+        dy = dist[b, i, 1]
+        for _ in range(n_sub):
+            k1x = v * math.cos(th) + dx
+            k1y = v * math.sin(th) + dy
+            t2 = th + 0.5 * h * w
+            k2x = v * math.cos(t2) + dx
+            k2y = v * math.sin(t2) + dy
+            t3 = th + 0.5 * h * w
+            k3x = v * math.cos(t3) + dx
+            k3y = v * math.sin(t3) + dy
+            t4 = th + h * w
+            k4x = v * math.cos(t4) + dx
+            k4y = v * math.sin(t4) + dy
+            px = px + (h / 6.0) * (k1x + 2.0 * k2x + 2.0 * k3x + k4x)
+            py = py + (h / 6.0) * (k1y + 2.0 * k2y + 2.0 * k3y + k4y)
+            th = th + (h / 6.0) * (w + 2.0 * w + 2.0 * w + w)
+        out[b, i, 0] = px
+        out[b, i, 1] = py
+        out[b, i, 2] = th

@@ -1,0 +1,241 @@
+"""Neighbour-search backends give identical results (issue 6): pair sets, repulsion, neighbour
+statistics and the minimum distance of the ``celllist`` backend against ``allpairs``, for random,
+clustered, coincident-ish, huge-extent and lattice positions and every coefficient schedule;
+plus the fused clustering-stage kernels against the NumPy code they replace."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from uavswarm import kernels
+from uavswarm.control.cluster import ClusterController
+from uavswarm.fields import make_schedule, pair_geometry, pair_repulsion
+from uavswarm.models import rk4_step, unicycle_rhs
+from uavswarm.neighbors import AUTO_CELLLIST_N, PairField, backends, choose_backend, neighbour_pairs
+
+ALL = backends["allpairs"]
+CELL = backends["celllist"]
+SETTINGS = settings(max_examples=40, deadline=None,
+                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+
+SCHEDULES = [("fixed", {}), ("continuous", {}), ("segmented", {"rule": "A"}),
+             ("segmented", {"rule": "B"}), ("segmented", {"rule": "C"}),
+             ("segmented", {"rule": "D"}), ("segmented", {"table": [(3.0, 2.0), (7.5, 0.5)]})]
+
+
+def _layout(kind: str, rng: np.random.Generator, b: int, n: int, dim: int, d0: float
+            ) -> np.ndarray:
+    if kind == "random":
+        return rng.uniform(-1, 1, (b, n, dim)) * rng.uniform(0.5, 8.0) * d0
+    if kind == "clustered":
+        k = max(1, n // 10)
+        centres = rng.uniform(-20, 20, (b, k, dim)) * d0
+        lab = rng.integers(0, k, (b, n))
+        spread = rng.choice([0.05, 0.3, 1.0]) * d0
+        return np.take_along_axis(centres, lab[..., None], 1) + spread * rng.normal(
+            size=(b, n, dim))
+    if kind == "coincident":  # near-duplicates at 1e-9 .. 1e-4 m, some points shared
+        base = rng.uniform(-1, 1, (b, max(1, n // 4), dim)) * d0
+        lab = rng.integers(0, base.shape[1], (b, n))
+        return np.take_along_axis(base, lab[..., None], 1) + 10.0 ** rng.uniform(
+            -9, -4) * rng.normal(size=(b, n, dim))
+    if kind == "huge":  # a dense core plus outliers up to 1e15 m away
+        p = rng.uniform(-1, 1, (b, n, dim)) * 2 * d0
+        out = rng.random((b, n)) < 0.1
+        p[out] = rng.choice([-1.0, 1.0], size=(out.sum(), dim)) * 10.0 ** rng.uniform(
+            3, 15, (out.sum(), dim))
+        return p
+    # lattice: spacings at, just below and just above the cut-off and the segment edges
+    m = int(np.ceil(n ** (1.0 / dim)))
+    spacing = rng.choice([d0, d0 / 2, d0 / 3, 2.0, 2.3, 1.0, np.nextafter(d0, 0), 4.3])
+    g = np.stack(np.meshgrid(*[np.arange(m)] * dim, indexing="ij"), -1).reshape(-1, dim)[:n]
+    p = np.broadcast_to(g * spacing, (b, n, dim)).copy()
+    return p + rng.choice([0.0, 1e3, -7.7]) if rng.random() < 0.5 else p
+
+
+KINDS = ["random", "clustered", "coincident", "huge", "lattice"]
+
+
+@st.composite
+def cases(draw: st.DrawFn, max_n: int = 90) -> tuple[np.ndarray, object]:
+    kind = draw(st.sampled_from(KINDS))
+    dim = draw(st.sampled_from([2, 2, 3]))
+    b = draw(st.integers(1, 3))
+    n = draw(st.integers(0, max_n))
+    name, params = draw(st.sampled_from(SCHEDULES))
+    d0 = draw(st.sampled_from([14.3, 7.5, 1.0, 30.0]))
+    if "table" in params:
+        d0 = 7.5
+    sch = make_schedule(name, d0=d0, **params)
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    return _layout(kind, rng, b, n, dim, sch.d0), sch
+
+
+def _force_scale(p: np.ndarray, sch) -> np.ndarray:
+    """``Σ_j |F_ij|`` per UAV: the size of the terms a net force sums (for the rounding bound)."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        pf = pair_repulsion(p, sch)
+    return np.sum(np.linalg.norm(pf, axis=-1), axis=-1)
+
+
+@SETTINGS
+@given(cases())
+def test_pair_sets_identical(case) -> None:
+    p, sch = case
+    got = neighbour_pairs(p, sch.d0, "celllist")
+    want = neighbour_pairs(p, sch.d0, "allpairs")
+    assert got.shape == want.shape
+    np.testing.assert_array_equal(got, want)
+
+
+@SETTINGS
+@given(cases())
+def test_repulsion_identical(case) -> None:
+    p, sch = case
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        want = ALL.repulsion(p, sch)
+        scale = _force_scale(p, sch)
+    got = CELL.repulsion(p, sch)
+    assert got.shape == want.shape
+    np.testing.assert_array_equal(np.isnan(got), np.isnan(want))
+    ok = ~np.isnan(want)
+    err = np.abs(got - want)[ok]
+    bound = (1e-12 * np.broadcast_to(scale[..., None], want.shape) + 1e-300)[ok]
+    assert np.all(err <= bound), float(np.max(err / bound))
+
+
+@SETTINGS
+@given(cases())
+def test_neighbour_stats_identical(case) -> None:
+    p, sch = case
+    c_want, m_want = ALL.neighbour_stats(p, sch.d0)
+    c_got, m_got = CELL.neighbour_stats(p, sch.d0)
+    np.testing.assert_array_equal(c_got, c_want)
+    mag = np.max(np.abs(p)) if p.size else 1.0
+    np.testing.assert_allclose(m_got, m_want, rtol=0, atol=1e-12 * max(mag, 1.0))
+
+
+@SETTINGS
+@given(cases(max_n=120))
+def test_min_distance_identical(case) -> None:
+    p, _ = case
+    want = ALL.min_distance(p)
+    got = CELL.min_distance(p)
+    assert got.shape == want.shape
+    np.testing.assert_array_equal(got, want)  # the same pair, the same arithmetic
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_min_distance_far_apart_and_degenerate() -> None:
+    far = np.array([[[0.0, 0.0], [1e300, -1e300]], [[5.0, 5.0], [5.0, 5.0]]])
+    np.testing.assert_array_equal(CELL.min_distance(far), ALL.min_distance(far))
+    np.testing.assert_array_equal(CELL.min_distance(np.zeros((2, 1, 2))), [np.inf, np.inf])
+    nan = np.array([[[0.0, 0.0], [np.nan, 1.0], [3.0, 3.0]]])
+    assert np.isnan(CELL.min_distance(nan)[0])
+    # sparse lattice far beyond any cut-off plus one outlier: exact all the same
+    g = np.stack(np.meshgrid(np.arange(30), np.arange(30)), -1).reshape(-1, 2) * 50.0
+    p = np.concatenate([g, [[1e9, 1e9]]])[None]
+    assert CELL.min_distance(p)[0] == ALL.min_distance(p)[0] == 50.0
+
+
+def test_duplicates_propagate_like_allpairs() -> None:
+    p = np.array([[[0.0, 0.0], [0.0, 0.0], [3.0, 0.0], [40.0, 0.0]]])
+    sch = make_schedule("segmented")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        want = ALL.repulsion(p, sch)
+    got = CELL.repulsion(p, sch)
+    np.testing.assert_array_equal(np.isnan(got), np.isnan(want))
+    assert np.isnan(got[0, 0]).all() and np.all(got[0, 3] == 0.0)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_newton_third_law_and_dense_sparse_sort_paths(dim: int) -> None:
+    """Net repulsion sums to zero; both the counting-sort (compact) and the merge-sort (huge
+    grid) paths of the cell list agree with all pairs."""
+    rng = np.random.default_rng(3)
+    sch = make_schedule("segmented")
+    compact = rng.uniform(0, 40, (2, 400, dim))
+    spread = compact.copy()
+    spread[:, :5] += 1e7  # grid of ~1e6 cells per axis -> merge sort path
+    for p in (compact, spread):
+        got = CELL.repulsion(p, sch)
+        np.testing.assert_allclose(got, ALL.repulsion(p, sch), rtol=1e-10, atol=1e-9)
+        np.testing.assert_allclose(got.sum(axis=1), 0.0, atol=1e-8)
+
+
+def test_leading_batch_shapes_and_empty() -> None:
+    sch = make_schedule("fixed")
+    p = np.random.default_rng(1).uniform(0, 30, (2, 3, 25, 2))
+    got = kernels.repulsion_celllist(p, sch.edges, sch.a, sch.b)
+    assert got.shape == p.shape
+    np.testing.assert_allclose(got, ALL.repulsion(p, sch), atol=1e-10)
+    assert CELL.repulsion(np.zeros((1, 0, 2)), sch).shape == (1, 0, 2)
+    assert CELL.neighbour_stats(np.zeros((1, 1, 2)), 14.3)[0].tolist() == [[0]]
+
+
+def test_schedule_lut_matches_searchsorted() -> None:
+    rng = np.random.default_rng(0)
+    for name, params in SCHEDULES:
+        sch = make_schedule(name, d0=7.5 if "table" in params else 14.3, **params)
+        d = np.concatenate([rng.uniform(0, sch.d0 * 1.2, 2000), sch.edges,
+                            np.nextafter(sch.edges, 0), np.nextafter(sch.edges, 99)])
+        d = d[d <= sch.d0]
+        lut, inv_bw = kernels.schedule_lut(sch.edges)
+        got = np.array([kernels._eta(x, sch.edges, sch.a, sch.b, lut, inv_bw) for x in d])
+        np.testing.assert_array_equal(got, sch(d))
+
+
+def test_auto_backend_choice() -> None:
+    assert choose_backend(AUTO_CELLLIST_N) == "allpairs"
+    assert choose_backend(AUTO_CELLLIST_N + 1) == "celllist"
+    assert choose_backend(10, "celllist") == "celllist"
+    field = PairField(make_schedule("segmented"))
+    p = np.random.default_rng(2).uniform(0, 300, (1, AUTO_CELLLIST_N + 50, 2))
+    np.testing.assert_allclose(field.repulsion(p), ALL.repulsion(p, field.schedule), atol=1e-10)
+
+
+def test_pair_distance_sum() -> None:
+    p = np.random.default_rng(4).normal(size=(3, 50, 2)) * 10
+    _, d = pair_geometry(p)
+    want = np.where(np.isfinite(d), d, 0.0).sum(axis=(1, 2)) / 2
+    np.testing.assert_allclose(kernels.pair_distance_sum(p), want, rtol=1e-12)
+
+
+def test_fused_cluster_step_matches_controller() -> None:
+    rng = np.random.default_rng(5)
+    b, n = 3, 60
+    field = PairField(make_schedule("segmented"), backend="allpairs")
+    ctrl = ClusterController(field=field, p_o=np.zeros(2))
+    p = rng.uniform(-20, 20, (b, n, 2))
+    theta = rng.uniform(-np.pi, np.pi, (b, n))
+    state = ctrl.init(p, theta)
+    for _ in range(3):  # the previous-bearing path is exercised from the 2nd sample on
+        u, new, sig = ctrl.step(state, 0.0, p, theta)
+        outs = [np.empty((b, n)) for _ in range(4)] + [np.empty((b, n), dtype=np.bool_)]
+        kernels.cluster_step_p(sig["force"], theta, state["theta_r"], state["valid"], ctrl.k,
+                               ctrl.k_omega, ctrl.v_max, ctrl.omega_max, ctrl.v_nonneg,
+                               ctrl.force_deadband, ctrl.Tc, *outs)
+        v, w, thr, al, act = outs
+        np.testing.assert_allclose(v, u[..., 0], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(w, u[..., 1], rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(thr, new["theta_r"], atol=1e-14)
+        np.testing.assert_allclose(al, sig["alpha_r"], atol=1e-12)
+        np.testing.assert_array_equal(act, new["valid"])
+        state = new
+        theta = theta + 0.05 * u[..., 1]
+
+
+def test_fused_unicycle_rk4_matches_models() -> None:
+    rng = np.random.default_rng(6)
+    x = rng.normal(size=(2, 40, 3))
+    vw = rng.normal(size=(2, 40, 2))
+    dist = 0.1 * rng.normal(size=(2, 40, 2))
+    want = x
+    for _ in range(4):
+        want = rk4_step(unicycle_rhs, want, vw, dist, 0.0125)
+    got = np.empty_like(x)
+    kernels.unicycle_rk4(x, vw, dist, 0.0125, 4, got)
+    np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-13)
