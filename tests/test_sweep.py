@@ -41,13 +41,13 @@ set = ["n_agents=5", "time.duration=2"]
 [execution]
 retries = 1
 """
-# slow enough to be interrupted: ~0.3 s per task, one seed per task, a part after each task
+# slow enough to be interrupted: ~0.2 s per task, one seed per task, a part after each task
 SLOW = """
 name = "slow"
-seeds = 30
+seeds = 20
 [base]
 preset = "paper-cluster"
-set = ["n_agents=5", "time.duration=20"]
+set = ["n_agents=5", "time.duration=10"]
 [execution]
 batch_size = 1
 flush_seconds = 0

@@ -442,11 +442,13 @@ def _error_text(e: BaseException) -> tuple[str, str]:
     return msg[:500], "".join(traceback.format_exception(e))[-4000:]
 
 
-def run_task(task: dict[str, Any]) -> dict[str, Any]:
+def run_task(task: dict[str, Any] | str) -> dict[str, Any]:
     """Run one task on a worker: the batch at once, then (if it raised) each seed alone with
     retries, so one failing seed never takes the others down.  Returns rows and trajectories;
-    writes nothing."""
+    writes nothing.  ``task`` may come as JSON text (opaque to Dask's graph parser)."""
     pin_threads()
+    if isinstance(task, str):
+        task = json.loads(task)
     t0 = time.perf_counter()
     cfg = Scenario.model_validate(task["config"])
     cases = [tuple(c) for c in task["cases"]]
@@ -606,7 +608,7 @@ def write_manifest(out: Path, sweep: Sweep) -> None:
                   for c in sweep.cases],
         "written_at": time.time(),
     }
-    _atomic_write_bytes(out / MANIFEST, json.dumps(man, indent=1).encode())
+    _atomic_write_bytes(out / MANIFEST, json.dumps(man, separators=(",", ":")).encode())
 
 
 @contextlib.contextmanager
@@ -862,7 +864,8 @@ def _execute(sweep: Sweep, pending: list[Case], out: Path, client: Any, n_worker
     tag = uuid.uuid4().hex[:8]
     futures = {}
     for i, task in enumerate(tasks):
-        fut = client.submit(run_task, task, key=f"uavswarm-sweep-{tag}-{i}", pure=False)
+        fut = client.submit(run_task, json.dumps(task), key=f"uavswarm-sweep-{tag}-{i}",
+                            pure=False)
         futures[fut.key] = (fut, task)
     written: set[str] = set()
     buffer: list[dict[str, Any]] = []
