@@ -363,6 +363,7 @@ def test_worker_killed_mid_sweep(tmp_path: Path, external_cluster) -> None:
     th.start()
     wait_for(lambda: len(parts(out)) >= 3 if out.exists() else False, 90, "first results")
     os.killpg(workers[0].pid, signal.SIGKILL)
+    assert len(sw.read_parts(out)) < len(s), "the kill should land mid-sweep"
     th.join(180)
     assert not th.is_alive() and "error" not in result, result
     rep = result["report"]

@@ -811,7 +811,7 @@ def _progress(console: Any, enabled: bool) -> Any:
         TimeRemainingColumn,
     )
 
-    return Progress(TextColumn("[bold]{task.description}"), BarColumn(),
+    return Progress(TextColumn("[bold]{task.description}"), BarColumn(bar_width=20),
                     MofNCompleteColumn(), TextColumn("[red]{task.fields[failed]} failed"),
                     TextColumn("{task.fields[rate]}"), TimeElapsedColumn(),
                     TextColumn("ETA"), TimeRemainingColumn(), console=console,
@@ -856,7 +856,7 @@ def run_sweep(sweep: Sweep, out: str | Path, *, client: Any = None, scheduler: s
 
 def _execute(sweep: Sweep, pending: list[Case], out: Path, client: Any, n_workers: int,
              show: bool, console: Any, skipped: int) -> SweepReport:
-    from distributed import as_completed
+    from distributed import KilledWorker, as_completed
 
     t0 = time.perf_counter()
     tasks = plan_tasks(sweep, pending, n_workers)
@@ -882,16 +882,18 @@ def _execute(sweep: Sweep, pending: list[Case], out: Path, client: Any, n_worker
     bar = _progress(console, show)
     try:
         with bar:
-            tid = bar.add_task(f"sweep {sweep.spec.name}", total=len(pending), failed=0,
+            tid = bar.add_task(sweep.spec.name[:20], total=len(pending), failed=0,
                                rate="")
             for fut in as_completed([f for f, _ in futures.values()]):
                 task = futures.pop(fut.key)[1]
                 try:
                     result = fut.result()
                     rows, trajs = result["rows"], result["trajectories"]
-                except Exception as e:  # KilledWorker and the like: the task never returned
+                except KilledWorker as e:  # the task took down its workers too often
                     msg, _ = _error_text(e)
                     rows, trajs = failed_rows(task, msg), {}
+                # any other error (lost scheduler, cancelled) propagates: what finished is
+                # flushed below and the rest stays pending for a rerun
                 fut.release()
                 fresh = [r for r in rows if r["case_id"] not in written]
                 for r in fresh:
