@@ -192,6 +192,8 @@ def test_auto_backend_choice() -> None:
     assert choose_backend(AUTO_CELLLIST_N) == "allpairs"
     assert choose_backend(AUTO_CELLLIST_N + 1) == "celllist"
     assert choose_backend(10, "celllist") == "celllist"
+    assert choose_backend(20, batch=1) == "allpairs"
+    assert choose_backend(20, batch=1000) == "celllist"
     field = PairField(make_schedule("segmented"))
     p = np.random.default_rng(2).uniform(0, 300, (1, AUTO_CELLLIST_N + 50, 2))
     np.testing.assert_allclose(field.repulsion(p), ALL.repulsion(p, field.schedule), atol=1e-10)

@@ -98,8 +98,9 @@ class PairField:
     schedule: PiecewiseAffine
     backend: str = "auto"
 
-    def _backend(self, n: int) -> Backend:
-        return backends[choose_backend(n, self.backend)]
+    def _backend(self, shape: tuple[int, ...]) -> Backend:
+        batch = int(np.prod(shape[:-2])) if len(shape) > 2 else 1
+        return backends[choose_backend(shape[-2], self.backend, batch)]
 
     @property
     def d0(self) -> float:
@@ -107,24 +108,32 @@ class PairField:
 
     def repulsion(self, p: Array) -> Array:
         """``Σ_j η(d_ij) f(d_ij) n_ij`` for every UAV, ``(B, N, dim)``."""
-        return self._backend(p.shape[-2]).repulsion(p, self.schedule)
+        return self._backend(p.shape).repulsion(p, self.schedule)
 
     def neighbour_stats(self, p: Array) -> tuple[Array, Array]:
         """``(|R_i|, c_i)``: size and centroid of each repelling set (``c_i = p_i`` if empty)."""
-        return self._backend(p.shape[-2]).neighbour_stats(p, self.d0)
+        return self._backend(p.shape).neighbour_stats(p, self.d0)
 
     def min_distance(self, p: Array) -> Array:
         """``min_{i<j} d_ij`` per batch member, ``(B,)``."""
-        return self._backend(p.shape[-2]).min_distance(p)
+        return self._backend(p.shape).min_distance(p)
 
 
-AUTO_CELLLIST_N = 400
-"""Above this many agents ``backend="auto"`` uses the cell list (where it is installed)."""
+AUTO_CELLLIST_N = 64
+"""Above this many agents ``backend="auto"`` uses the cell list.  Measured (docs/performance.md,
+one swarm, d_0 = 14.3, 2-core machine): repulsion all-pairs / cell list = 0.12 / 0.29 ms at
+N = 20, 0.26 / 0.19 ms at N = 50, 0.73 / 0.23 ms at N = 100, 22 / 0.5 ms at N = 400."""
+
+AUTO_CELLLIST_WORK = 100_000
+"""...or when a batch holds more than this many pair slots ``B·N²`` (a 1000-seed batch of 20
+UAVs: one numba call over all members beats the ``(B, N, N, 2)`` NumPy arrays, measured 1.8×)."""
 
 
-def choose_backend(n: int, backend: str = "auto") -> str:
-    """The backend ``backend="auto"`` picks for ``n`` UAVs: ``celllist`` above
-    :data:`AUTO_CELLLIST_N`, else ``allpairs``; any other name is returned as given."""
+def choose_backend(n: int, backend: str = "auto", batch: int = 1) -> str:
+    """The backend ``backend="auto"`` picks for ``batch`` swarms of ``n`` UAVs: ``celllist``
+    above :data:`AUTO_CELLLIST_N` UAVs or :data:`AUTO_CELLLIST_WORK` pair slots, else
+    ``allpairs``; any other name is returned as given."""
     if backend != "auto":
         return backend
-    return "celllist" if n > AUTO_CELLLIST_N and "celllist" in backends else "allpairs"
+    big = n > AUTO_CELLLIST_N or (n > 1 and batch * n * n > AUTO_CELLLIST_WORK)
+    return "celllist" if big and "celllist" in backends else "allpairs"

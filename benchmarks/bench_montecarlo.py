@@ -1,0 +1,185 @@
+"""Benchmark 2: batched Monte-Carlo of the clustering stage (1000 seeds × 20 UAVs) through
+``uavswarm.mission.run_scenario`` as one batch, against a Python loop of single runs and, when
+``vmas`` imports, against VMAS (1000 vectorised environments × 20 holonomic agents) driven by
+the same APF forces as actions."""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from benchmarks.common import print_table
+from uavswarm.config import load_scenario
+from uavswarm.mission import run_scenario
+
+
+def _cfg(duration: float, backend: str) -> Any:
+    return load_scenario(preset="paper-cluster", overrides=[
+        f"time.duration={duration}", "time.record_every=10", f'field.backend="{backend}"'])
+
+
+def _vmas(n_envs: int, n_agents: int, n_steps: int, p0: np.ndarray, tc: float) -> dict | None:
+    try:
+        import torch
+        import vmas
+        from vmas.simulator.core import Agent, Sphere, World
+        from vmas.simulator.scenario import BaseScenario
+    except Exception as e:  # optional extra
+        return {"available": False, "reason": f"{type(e).__name__}: {e}"}
+    from uavswarm.fields import make_schedule
+
+    torch.set_num_threads(2)
+    sch = make_schedule("segmented")
+    edges = torch.tensor(sch.edges)
+    a_t = torch.tensor(np.append(sch.a, 0.0))
+    b_t = torch.tensor(np.append(sch.b, 0.0))
+    d0, k_a = sch.d0, 0.01
+
+    class Swarm(BaseScenario):
+        def make_world(self, batch_dim: int, device: Any, **kw: Any) -> World:
+            w = World(batch_dim, device, dt=tc, substeps=4, drag=0.0)
+            for i in range(n_agents):
+                w.add_agent(Agent(name=f"uav{i}", collide=False, shape=Sphere(0.15),
+                                  u_range=1e9, mass=1.0))
+            return w
+
+        def reset_world_at(self, env_index: int | None = None) -> None:
+            for i, ag in enumerate(self.world.agents):
+                pos = torch.as_tensor(p0[:, i], dtype=torch.float32)
+                ag.set_pos(pos if env_index is None else pos[env_index], batch_index=env_index)
+
+        def observation(self, agent: Any) -> Any:
+            return agent.state.pos
+
+        def reward(self, agent: Any) -> Any:
+            return torch.zeros(self.world.batch_dim)
+
+    env = vmas.make_env(Swarm(), num_envs=n_envs, device="cpu", continuous_actions=True,
+                        seed=0)
+    env.reset()
+
+    def forces() -> list:
+        p = torch.stack([ag.state.pos for ag in env.world.agents], 1).double()
+        diff = p[:, :, None, :] - p[:, None, :, :]
+        d = diff.norm(dim=-1)
+        d.diagonal(dim1=1, dim2=2).fill_(float("inf"))
+        k = torch.bucketize(d, edges)  # right=False: edges[k-1] < d <= edges[k]
+        eta = a_t[k] + b_t[k] * torch.where(torch.isfinite(d), d, 0.0)
+        w = torch.where(d <= d0, eta * (1 / d - 1 / d0) / d**3, 0.0)
+        f = k_a * (-p) + (w[..., None] * diff).sum(2)
+        return [f[:, i].float() for i in range(n_agents)]
+
+    env.step(forces())  # warm-up
+    t0 = time.perf_counter()
+    for _ in range(n_steps):
+        env.step(forces())
+    dt = time.perf_counter() - t0
+    return {"available": True, "version": vmas.__version__, "torch": torch.__version__,
+            "seconds": dt, "steps": n_steps}
+
+
+def fused_batch(cfg: Any, x0: np.ndarray) -> np.ndarray:
+    """The clustering stage of ``cfg`` for a whole batch ``x0 (B, N, 3)`` with the fused kernels
+    (force, controller, plant, min-distance check per sample): what ``engine.simulate`` does for
+    this stage once the integration noted in docs/performance.md is made."""
+    from uavswarm import kernels
+    from uavswarm.mission import pair_field_of
+
+    field = pair_field_of(cfg)
+    sch = field.schedule
+    c, tc, n_sub = cfg.cluster, cfg.time.Tc, cfg.time.n_sub
+    p_o = np.asarray(cfg.field.p_o, float)
+    b, n, _ = x0.shape
+    x = x0.copy()
+    thr = np.zeros((b, n))
+    valid = np.zeros((b, n), dtype=np.bool_)
+    v, w, al = (np.empty((b, n)) for _ in range(3))
+    act = np.empty((b, n), dtype=np.bool_)
+    thr_new = np.empty((b, n))
+    dist = np.zeros((b, n, 2))
+    vw = np.empty((b, n, 2))
+    out = np.empty_like(x)
+    for k in range(cfg.n_steps + 1):
+        p = x[..., :2]
+        force = cfg.field.k_a * (p_o - p) + kernels.repulsion_celllist(p, sch.edges, sch.a,
+                                                                          sch.b)
+        kernels.cluster_step_p(force, np.ascontiguousarray(x[..., 2]), thr, valid, c.k,
+                               c.k_omega, c.v_max, c.omega_max, c.v_nonneg, c.force_deadband,
+                               tc, v, w, thr_new, al, act)
+        kernels.min_distance_celllist(p)
+        if k == cfg.n_steps:
+            break
+        thr, thr_new = thr_new, thr
+        valid = act.copy()
+        vw[..., 0] = v
+        vw[..., 1] = w
+        kernels.unicycle_rk4(x, vw, dist, tc / n_sub, n_sub, out)
+        x, out = out, x
+    return x
+
+
+def run(quick: bool = False) -> dict[str, Any]:
+    n_seeds = 200 if quick else 1000
+    n_loop = 10 if quick else 50
+    duration = 1.0 if quick else 5.0
+    rows: list[list[Any]] = []
+    out: dict[str, Any] = {"seeds": n_seeds, "n_agents": 20, "duration_s": duration}
+    base = _cfg(duration, "auto")
+    n_steps = base.n_steps
+    seeds = list(range(n_seeds))
+    results = {}
+    for backend in ("allpairs", "celllist"):
+        cfg = _cfg(duration, backend)
+        run_scenario(cfg, seeds=seeds[:4])  # warm-up (numba)
+        t0 = time.perf_counter()
+        res = run_scenario(cfg, seeds=seeds)
+        results[backend] = (time.perf_counter() - t0, res)
+    t_batch, res_b = min(results.values(), key=lambda v: v[0])
+    best = min(results, key=lambda k: results[k][0])
+    t0 = time.perf_counter()
+    max_diff = 0.0
+    for s in seeds[:n_loop]:
+        single = run_scenario(_cfg(duration, "auto"), seeds=[s])
+        max_diff = max(max_diff, float(np.max(np.abs(single.result.x[0] - res_b.result.x[s]))))
+    t_loop = (time.perf_counter() - t0) * n_seeds / n_loop
+    out.update({"steps": n_steps, "batched_s": {k: v[0] for k, v in results.items()},
+                "batched_best_backend": best, "loop_s_extrapolated": t_loop,
+                "loop_timed_runs": n_loop, "batch_vs_single_max_abs_diff": max_diff})
+    member_steps = n_seeds * n_steps
+    for k, (t, _) in results.items():
+        rows.append([f"uavswarm batched ({k})", n_seeds, n_steps, t, 1e6 * t / member_steps,
+                     t_loop / t])
+    rows.append([f"uavswarm loop of single runs ({n_loop} timed, ×{n_seeds // n_loop})",
+                 n_seeds, n_steps, t_loop, 1e6 * t_loop / member_steps, 1.0])
+    # fused kernels on the same initial states (the integration this issue asks for)
+    x0 = res_b.result.x[:, 0]
+    fused_batch(base, x0[:4])  # warm-up
+    t0 = time.perf_counter()
+    x_end = fused_batch(base, x0)
+    t_fused = time.perf_counter() - t0
+    fused_diff = float(np.max(np.abs(x_end - res_b.result.x[:, -1])))
+    rows.append(["uavswarm fused kernels, batched (steps only)", n_seeds, n_steps, t_fused,
+                 1e6 * t_fused / member_steps, t_loop / t_fused])
+    out.update({"fused_s": t_fused, "fused_vs_run_scenario_max_abs_diff": fused_diff})
+    # VMAS: the same initial positions, the same forces as actions
+    p0 = x0[..., :2]
+    vm = _vmas(n_seeds, 20, n_steps, p0, base.time.Tc)
+    out["vmas"] = vm
+    if vm and vm.get("available"):
+        rows.append([f"VMAS {vm['version']} (torch {vm['torch']}), forces as actions", n_seeds,
+                     n_steps, vm["seconds"], 1e6 * vm["seconds"] / member_steps,
+                     t_loop / vm["seconds"]])
+        out["batched_vs_vmas"] = vm["seconds"] / t_batch
+        out["fused_vs_vmas"] = vm["seconds"] / t_fused
+    cols = ["implementation", "seeds", "steps", "seconds", "µs / (seed·step)", "× vs loop"]
+    print_table(f"Benchmark 2: Monte-Carlo, {n_seeds} seeds × 20 UAVs, clustering stage, "
+                f"{duration:g} s", cols, rows)
+    if "batched_vs_vmas" in out:
+        print(f"batched run_scenario is {out['batched_vs_vmas']:.1f}× and the fused kernels "
+              f"{out['fused_vs_vmas']:.1f}× faster than VMAS")
+    elif vm:
+        print(f"VMAS not run: {vm.get('reason')}")
+    out.update({"columns": cols, "table": rows})
+    return out
