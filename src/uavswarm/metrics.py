@@ -1,0 +1,700 @@
+"""Metrics of a recorded run (SPEC §7, MATH.md §7): pure array functions, no I/O, no state.
+
+Conventions (all *ours* unless tagged otherwise):
+
+* time ``t`` is ``(T,)`` seconds; positions, velocities, sliding variables and commands are
+  ``(..., T, N, dim)`` with any leading batch dimensions; a *snapshot* is ``(..., N, dim)``.
+* Windows are given by ``t_start``: the samples with ``t >= t_start`` are used.
+* NaN marks a sample that does not belong to the stage being measured (the mission writes NaN
+  for the other stage).  Snapshot metrics return NaN for a snapshot holding any non-finite
+  value.  Windowed and convergence metrics use only the *valid* samples, i.e. the time samples
+  whose whole ``(N, dim)`` snapshot is finite (per batch member); a batch member with too few
+  valid samples gets NaN.
+
+Snapshot metrics (``(..., N, dim) -> (...)``) are registered in :data:`metric_functions`;
+:func:`over_time` maps any of them over the time axis.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import math
+import warnings
+from collections.abc import Callable, Iterator
+
+import numpy as np
+from scipy import signal, sparse
+from scipy.sparse import csgraph
+from scipy.sparse import linalg as sparse_linalg
+from scipy.spatial import cKDTree
+
+from uavswarm.registry import Registry
+
+Array = np.ndarray
+
+metric_functions: Registry[Callable[..., Array]] = Registry("metric")
+"""Snapshot metrics ``fn(p, **kw) -> (...)`` by name; users may register their own."""
+
+_BLOCK_ELEMENTS = 4_000_000
+"""Target size (number of float64 values) of one temporary block in the chunked kernels."""
+
+DENSE_PAIRS_MAX_N = 512
+"""Above this ``N``, nearest-neighbour queries use a ``cKDTree`` instead of all pairs."""
+
+DENSE_GRAPH_MAX_N = 2000
+"""Above this ``N``, r-disk graphs are built with a ``cKDTree`` and λ2 uses sparse ``eigsh``."""
+
+NUMBA_MIN_N = 2048
+"""Above this ``N``, :func:`pair_distance_sum` (``backend="auto"``) uses the numba kernel."""
+
+
+# --------------------------------------------------------------------------------------------
+# Helpers
+# --------------------------------------------------------------------------------------------
+def _flat(p: Array, event_ndim: int = 2) -> tuple[Array, tuple[int, ...]]:
+    """``(..., *event)`` -> ``(B, *event)`` and the batch shape."""
+    p = np.asarray(p, dtype=float)
+    batch = p.shape[: p.ndim - event_ndim]
+    return p.reshape((-1, *p.shape[p.ndim - event_ndim:])), batch
+
+
+def _finite_snapshot(p: Array) -> Array:
+    """``(..., N, dim) -> (...)``: True where the whole snapshot is finite."""
+    return np.all(np.isfinite(p), axis=(-1, -2))
+
+
+def _batch_chunk(per_item: int) -> int:
+    """How many batch members fit in one temporary block of ``per_item`` values each."""
+    return max(1, _BLOCK_ELEMENTS // max(per_item, 1))
+
+
+def _pair_dist(a: Array, b: Array) -> Array:
+    """Distances between ``a (..., M, dim)`` and ``b (..., K, dim)``: ``(..., M, K)``."""
+    diff = a[..., :, None, :] - b[..., None, :, :]
+    return np.sqrt(np.einsum("...k,...k->...", diff, diff))
+
+
+def _dense_dist(p: Array) -> Array:
+    """All pair distances of ``(B, N, dim)``, ``(B, N, N)`` (the diagonal is 0)."""
+    return _pair_dist(p, p)
+
+
+def _window(x: Array, t: Array, t_start: float, axis: int = -3) -> tuple[Array, Array]:
+    """The samples of ``x`` (time on ``axis``) and ``t`` with ``t >= t_start``."""
+    x = np.asarray(x, dtype=float)
+    t = np.asarray(t, dtype=float)
+    if t.ndim != 1 or x.shape[axis] != t.shape[0]:
+        raise ValueError(f"time axis of length {x.shape[axis]} does not match t {t.shape}")
+    m = t >= t_start
+    return np.compress(m, x, axis=axis), t[m]
+
+
+def _valid_span(valid: Array, t: Array) -> Array:
+    """``(..., T)`` valid mask -> duration between the first and last valid sample ``(...)``
+    (NaN with fewer than two valid samples)."""
+    tt = np.where(valid, t, np.nan)
+    with np.errstate(invalid="ignore"), _quiet():
+        span = np.nanmax(tt, axis=-1) - np.nanmin(tt, axis=-1)
+    n = valid.sum(axis=-1)
+    return np.where((n >= 2) & (span > 0), span, np.nan)
+
+
+@contextlib.contextmanager
+def _quiet() -> Iterator[None]:
+    """Silence NumPy's 'All-NaN slice' / 'Mean of empty slice' RuntimeWarnings."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        yield
+
+
+# --------------------------------------------------------------------------------------------
+# Compactness: Σ d_ij, C and C̄ (Eqs. 56-58, reconstructed [R-high]; C̄ is ours)
+# --------------------------------------------------------------------------------------------
+def _pds_numpy(p: Array, chunk: int | None) -> Array:
+    """Chunked ``Σ_{i<j} d_ij`` of ``(B, N, dim)``: rows ``[a, a+c)`` against columns ``j ≥ a``,
+    a slice of the batch at a time; memory ``O(c · N)`` per batch member."""
+    nb, n, dim = p.shape
+    if chunk is None:
+        chunk = max(1, min(n, _BLOCK_ELEMENTS // (n * dim)))
+    bstep = _batch_chunk(chunk * n * dim)
+    total = np.zeros(nb)
+    for a in range(0, n, chunk):
+        b = min(a + chunk, n)
+        c = b - a
+        upper = np.triu(np.ones((c, c)), 1)
+        for k in range(0, nb, bstep):
+            d = _pair_dist(p[k:k + bstep, a:b], p[k:k + bstep, a:])  # (b, c, N-a): j = a + col
+            total[k:k + bstep] += d[:, :, c:].sum(axis=(-1, -2))
+            total[k:k + bstep] += np.sum(d[:, :, :c] * upper, axis=(-1, -2))
+    return total
+
+
+@functools.cache
+def _pds_numba_kernel() -> Callable[[Array], Array]:
+    import numba
+
+    # reassoc/contract let the inner reduction vectorise; no 'nnan', so NaN still propagates
+    flags = {"reassoc", "contract"}
+
+    @numba.njit(fastmath=flags)
+    def row(p: Array, bi: int, i: int) -> float:  # pragma: no cover - compiled
+        n, dim = p.shape[1], p.shape[2]
+        s = 0.0
+        for j in range(i + 1, n):
+            d2 = 0.0
+            for a in range(dim):
+                x = p[bi, i, a] - p[bi, j, a]
+                d2 += x * x
+            s += math.sqrt(d2)
+        return s
+
+    @numba.njit(parallel=True, fastmath=flags)
+    def kernel(p: Array) -> Array:  # pragma: no cover - compiled
+        nb, n = p.shape[0], p.shape[1]
+        out = np.zeros(nb)
+        half = (n + 1) // 2
+        for bi in range(nb):
+            acc = np.zeros(half)
+            # rows k and n-1-k together hold n-1 pairs: equal work per iteration
+            for k in numba.prange(half):
+                s = row(p, bi, k)
+                if n - 1 - k != k:
+                    s += row(p, bi, n - 1 - k)
+                acc[k] = s
+            out[bi] = acc.sum()
+        return out
+
+    return kernel
+
+
+def pair_distance_sum(p: Array, chunk: int | None = None, backend: str = "auto") -> Array:
+    """Total pairwise distance, Eq. (56), reconstructed: ``D = Σ_{i<j} d_ij``.
+
+    Never builds the ``N × N`` matrix for large ``N``: ``backend="numpy"`` works on row blocks of
+    ``chunk`` UAVs (memory ``O(N · chunk)``; default chunk keeps a block near 4 M values),
+    ``backend="numba"`` is a parallel loop over pairs (memory ``O(N)``; N = 100 000: ~10 s on
+    2 cores).  ``"auto"`` picks numba above ``N = 2048`` if it is installed.  Returns ``(...)``
+    (``0`` for ``N < 2``; NaN if the snapshot holds NaN)."""
+    x, batch = _flat(p)
+    n = x.shape[1]
+    if backend == "auto":
+        backend = "numpy"
+        if n > NUMBA_MIN_N:
+            try:
+                import numba  # noqa: F401
+
+                backend = "numba"
+            except ImportError:  # pragma: no cover - numba is a dependency
+                pass
+    if n < 2:
+        out = np.where(_finite_snapshot(x), 0.0, np.nan)
+    elif backend == "numpy":
+        out = _pds_numpy(x, chunk)
+    elif backend == "numba":
+        out = _pds_numba_kernel()(np.ascontiguousarray(x))
+    else:
+        raise ValueError(f"unknown backend {backend!r}; use 'auto', 'numpy' or 'numba'")
+    return out.reshape(batch)
+
+
+def clustering_metric(p: Array, **kw: object) -> Array:
+    """The paper's clustering metric, Eqs. (56-58), reconstructed: ``C = 1 / Σ_{i<j} d_ij``.
+
+    Scales with ``N⁻²``; compare across ``N`` with :func:`clustering_metric_mean`.  Returns
+    ``(...)``; NaN for ``N < 2``, ``inf`` if all UAVs coincide.  ``kw`` go to
+    :func:`pair_distance_sum`."""
+    d = pair_distance_sum(p, **kw)
+    n = np.shape(p)[-2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(n >= 2, 1.0 / d, np.nan)
+
+
+def clustering_metric_mean(p: Array, **kw: object) -> Array:
+    """Normalised clustering metric (ours, MATH.md §4):
+    ``C̄ = (N(N-1)/2) / Σ_{i<j} d_ij = 1 / mean_{i<j} d_ij``.  Returns ``(...)``."""
+    d = pair_distance_sum(p, **kw)
+    n = np.shape(p)[-2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(n >= 2, 0.5 * n * (n - 1) / d, np.nan)
+
+
+# --------------------------------------------------------------------------------------------
+# Separation: nearest neighbours, d_min (MATH.md §7.2)
+# --------------------------------------------------------------------------------------------
+def nearest_neighbour_distance(p: Array) -> Array:
+    """Distance from each UAV to its nearest other UAV, ``min_{j≠i} d_ij``; exact.
+
+    All pairs (batch-chunked) for ``N ≤ 512``, a ``cKDTree`` per snapshot above.  Returns
+    ``(..., N)``: ``inf`` for ``N = 1``, NaN for every UAV of a snapshot holding NaN."""
+    x, batch = _flat(p)
+    nb, n, dim = x.shape
+    out = np.full((nb, n), np.inf)
+    if n >= 2:
+        if n <= DENSE_PAIRS_MAX_N:
+            step = _batch_chunk(n * n * dim)
+            eye = np.eye(n, dtype=bool)
+            for a in range(0, nb, step):
+                d = _dense_dist(x[a:a + step])
+                d[:, eye] = np.inf
+                out[a:a + step] = d.min(axis=-1)
+        else:
+            for b in range(nb):
+                if np.all(np.isfinite(x[b])):
+                    out[b] = cKDTree(x[b]).query(x[b], k=2)[0][:, 1]
+    out[~_finite_snapshot(x)] = np.nan
+    return out.reshape((*batch, n))
+
+
+def min_pairwise_distance(p: Array) -> Array:
+    """Minimum separation ``d_min = min_{i≠j} d_ij`` (MATH.md §7.2), exact (``cKDTree`` for
+    large ``N``).  Returns ``(...)``; ``inf`` for ``N < 2``, NaN for a snapshot holding NaN."""
+    return np.min(nearest_neighbour_distance(p), axis=-1)
+
+
+def mean_nearest_neighbour_distance(p: Array) -> Array:
+    """Mean nearest-neighbour distance ``(1/N) Σ_i min_{j≠i} d_ij``.  Returns ``(...)``; NaN for
+    ``N < 2``."""
+    nn = nearest_neighbour_distance(p)
+    if nn.shape[-1] < 2:
+        return np.full(nn.shape[:-1], np.nan)
+    return np.mean(nn, axis=-1)
+
+
+def cohesion_radius(p: Array) -> Array:
+    """Cohesion radius ``max_i ||p_i - p̄||`` about the centroid ``p̄`` (MATH.md §7.2).
+    Returns ``(...)``."""
+    p = np.asarray(p, dtype=float)
+    c = p.mean(axis=-2, keepdims=True)
+    return np.sqrt(np.max(np.sum((p - c) ** 2, axis=-1), axis=-1))
+
+
+def velocity_mismatch(v: Array) -> Array:
+    """Olfati-Saber velocity mismatch ``K = ½ Σ_i ||v_i - v̄||²`` (MATH.md §7.2 writes ``p``;
+    it is the velocity disagreement).  Returns ``(...)``."""
+    v = np.asarray(v, dtype=float)
+    return 0.5 * np.sum((v - v.mean(axis=-2, keepdims=True)) ** 2, axis=(-1, -2))
+
+
+# --------------------------------------------------------------------------------------------
+# r-disk proximity graph: deviation energy, λ2, rank (Olfati-Saber 2006; MATH.md §7.2)
+# --------------------------------------------------------------------------------------------
+def _disk_edges(q: Array, r: float) -> tuple[Array, Array, Array]:
+    """Undirected edges ``i < j`` with ``d_ij < r`` of one finite snapshot ``(N, dim)``:
+    ``(i, j, d_ij)``."""
+    n = q.shape[0]
+    if n <= DENSE_GRAPH_MAX_N:
+        i, j = np.triu_indices(n, 1)
+        d = np.linalg.norm(q[i] - q[j], axis=-1)
+    else:
+        ij = cKDTree(q).query_pairs(r, output_type="ndarray")
+        i, j = ij[:, 0], ij[:, 1]
+        d = np.linalg.norm(q[i] - q[j], axis=-1)
+    m = d < r
+    return i[m], j[m], d[m]
+
+
+def deviation_energy(p: Array, d_ref: float, r: float) -> Array:
+    """Olfati-Saber deviation energy over the r-disk graph (MATH.md §7.2):
+
+    ``E(q) = 1/(|E(q)|+1) Σ_i Σ_{j∈N_i} (||q_j - q_i|| - d)²``,  ``N_i = {j ≠ i : d_ij < r}``,
+
+    with ``|E(q)|`` the number of undirected edges (so every edge enters the double sum twice,
+    as in the source).  ``d = d_ref``; the relative form is ``E / d_ref²``.  Returns ``(...)``
+    (``0`` for an empty graph; NaN for a snapshot holding NaN)."""
+    x, batch = _flat(p)
+    nb, n, dim = x.shape
+    out = np.zeros(nb)
+    if n >= 2:
+        if n <= DENSE_PAIRS_MAX_N:
+            step = _batch_chunk(n * n * dim)
+            off = ~np.eye(n, dtype=bool)
+            for a in range(0, nb, step):
+                d = _dense_dist(x[a:a + step])
+                m = (d < r) & off
+                dev = np.where(m, (d - d_ref) ** 2, 0.0).sum(axis=(-1, -2))
+                out[a:a + step] = dev / (0.5 * m.sum(axis=(-1, -2)) + 1.0)
+        else:
+            for b in range(nb):
+                if np.all(np.isfinite(x[b])):
+                    _, _, d = _disk_edges(x[b], r)
+                    out[b] = 2.0 * np.sum((d - d_ref) ** 2) / (d.size + 1.0)
+    out[~_finite_snapshot(x)] = np.nan
+    return out.reshape(batch)
+
+
+def _laplacian_sparse(q: Array, r: float) -> sparse.csr_matrix:
+    n = q.shape[0]
+    i, j, _ = _disk_edges(q, r)
+    a = sparse.coo_matrix((np.ones(2 * i.size), (np.r_[i, j], np.r_[j, i])), shape=(n, n))
+    return csgraph.laplacian(a.tocsr())
+
+
+def _lambda2_sparse(lap: sparse.csc_matrix) -> float:
+    """λ2 of a connected graph's sparse Laplacian: shift-invert Lanczos about ``σ < 0``, with a
+    symmetric-ordering LU of ``L - σI`` (positive definite; far less fill-in than COLAMD)."""
+    n = lap.shape[0]
+    sigma = -1e-6 * max(1.0, float(lap.diagonal().max()))
+    lu = sparse_linalg.splu((lap - sigma * sparse.identity(n, format="csc")).tocsc(),
+                            permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                            options={"SymmetricMode": True})
+    op = sparse_linalg.LinearOperator((n, n), matvec=lu.solve, dtype=float)
+    vals = sparse_linalg.eigsh(lap, k=2, sigma=sigma, which="LM", OPinv=op,
+                               return_eigenvectors=False)
+    return float(np.sort(vals)[1])
+
+
+def _dense_laplacian_spectrum(x: Array, r: float) -> tuple[Array, Array]:
+    """Eigenvalues ``(B, N)`` (ascending) of the r-disk Laplacians of ``x (B, N, dim)`` and the
+    zero tolerance ``(B,)``.
+
+    ``eigvalsh`` is backward stable: an eigenvalue is off by ``≲ c N ε ||L||`` with
+    ``||L|| ≤ 2 d_max``.  The tolerance ``10 N ε · 2 d_max`` separates round-off from a true
+    non-zero eigenvalue, which is at least ``4/(N · diam) ≥ 4/N²`` (Mohar 1991), for
+    ``N`` up to about 5000."""
+    nb, n, dim = x.shape
+    eig = np.empty((nb, n))
+    tol = np.empty(nb)
+    step = _batch_chunk(n * n * max(dim, 2))
+    off = ~np.eye(n, dtype=bool)
+    idx = np.arange(n)
+    for a in range(0, nb, step):
+        adj = ((_dense_dist(x[a:a + step]) < r) & off).astype(float)
+        deg = adj.sum(axis=-1)
+        lap = -adj
+        lap[:, idx, idx] = deg
+        eig[a:a + step] = np.linalg.eigvalsh(lap)
+        tol[a:a + step] = 20.0 * n * np.finfo(float).eps * np.maximum(deg.max(axis=-1), 1.0)
+    return eig, tol
+
+
+def algebraic_connectivity(p: Array, r: float, method: str = "auto") -> Array:
+    """Algebraic connectivity ``λ2(L(G))`` of the unweighted r-disk graph
+    (edges ``d_ij < r``, ``L = D - A``; MATH.md §7.2): ``> 0`` iff the graph is connected.
+
+    ``method="dense"`` uses ``eigvalsh`` (default for ``N ≤ 2000``) and sets the round-off of a
+    disconnected graph's second zero eigenvalue to exactly 0; ``"sparse"`` counts the connected
+    components (``λ2 = 0`` if more than one) and otherwise uses shift-invert ``eigsh`` about a
+    small negative shift (N = 100 000 with ~30 neighbours each: about 10 s).
+    Returns ``(...)``; NaN for ``N < 2`` or a snapshot with NaN."""
+    x, batch = _flat(p)
+    nb, n, _ = x.shape
+    out = np.full(nb, np.nan)
+    if method == "auto":
+        method = "dense" if n <= DENSE_GRAPH_MAX_N else "sparse"
+    if method not in ("dense", "sparse"):
+        raise ValueError(f"unknown method {method!r}; use 'auto', 'dense' or 'sparse'")
+    if n < 2:
+        return out.reshape(batch)
+    fin = _finite_snapshot(x)
+    if method == "dense" or n < 3:
+        eig, tol = _dense_laplacian_spectrum(x, r)
+        out = np.where(eig[:, 1] > tol, eig[:, 1], 0.0)
+    else:
+        for b in range(nb):
+            if not fin[b]:
+                continue
+            lap = _laplacian_sparse(x[b], r)
+            ncomp = csgraph.connected_components(lap, directed=False, return_labels=False)
+            out[b] = 0.0 if ncomp > 1 else _lambda2_sparse(lap.tocsc())
+    out[~fin] = np.nan
+    return out.reshape(batch)
+
+
+def normalised_connectivity(p: Array, r: float) -> Array:
+    """Olfati-Saber's normalised connectivity ``rank L / (N-1) = (N - #components) / (N-1)``
+    of the r-disk graph (``1`` iff connected): the number of non-zero Laplacian eigenvalues for
+    ``N ≤ 2000``, connected components of the sparse graph above.  Returns ``(...)``; NaN for
+    ``N < 2`` or a snapshot with NaN."""
+    x, batch = _flat(p)
+    nb, n, _ = x.shape
+    out = np.full(nb, np.nan)
+    if n < 2:
+        return out.reshape(batch)
+    fin = _finite_snapshot(x)
+    if n <= DENSE_GRAPH_MAX_N:
+        eig, tol = _dense_laplacian_spectrum(x, r)
+        out = np.sum(eig > tol[:, None], axis=-1) / (n - 1)
+    else:
+        for b in range(nb):
+            if fin[b]:
+                ncomp = csgraph.connected_components(_laplacian_sparse(x[b], r),
+                                                     directed=False, return_labels=False)
+                out[b] = (n - ncomp) / (n - 1)
+    out = np.where(fin, out, np.nan)
+    return out.reshape(batch)
+
+
+# --------------------------------------------------------------------------------------------
+# Alignment (MATH.md §7.2)
+# --------------------------------------------------------------------------------------------
+def order_parameter(v: Array, v_min: float = 0.0) -> Array:
+    """Order parameter (polarisation) ``Φ = (1/N') ||Σ_i v_i/||v_i|| ||`` over the ``N'`` UAVs
+    with speed ``> v_min`` (zero-speed UAVs have no heading and are excluded).  ``Φ = 1`` for
+    a perfectly aligned swarm.  Returns ``(...)``; NaN if no UAV moves or a velocity is NaN."""
+    v = np.asarray(v, dtype=float)
+    speed = np.linalg.norm(v, axis=-1)
+    moving = speed > v_min
+    unit = np.where(moving[..., None], v / np.where(moving, speed, 1.0)[..., None], 0.0)
+    count = moving.sum(axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        phi = np.linalg.norm(unit.sum(axis=-2), axis=-1) / count
+    return np.where((count > 0) & _finite_snapshot(v), phi, np.nan)
+
+
+def order_parameter_headings(theta: Array) -> Array:
+    """Order parameter of unicycle headings ``θ (..., N)``:
+    ``Φ = (1/N) ||Σ_i (cos θ_i, sin θ_i)||``.  Returns ``(...)``."""
+    theta = np.asarray(theta, dtype=float)
+    return np.abs(np.mean(np.exp(1j * theta), axis=-1))
+
+
+for _fn in (pair_distance_sum, clustering_metric, clustering_metric_mean, min_pairwise_distance,
+            mean_nearest_neighbour_distance, cohesion_radius, velocity_mismatch,
+            deviation_energy, algebraic_connectivity, normalised_connectivity, order_parameter,
+            order_parameter_headings):
+    metric_functions.register(_fn.__name__, _fn)
+del _fn
+
+
+def over_time(fn: Callable[..., Array], x: Array, *args: object, event_ndim: int = 2,
+              vectorized: bool = True, **kw: object) -> Array:
+    """Map a snapshot metric over the time axis: ``x (..., T, *event)`` -> ``(..., T)``.
+
+    ``event_ndim`` is the number of trailing snapshot axes (2 for ``(N, dim)``, 1 for headings
+    ``(N,)``).  The built-in metrics broadcast over leading axes (and bound their memory), so
+    ``vectorized=True`` calls ``fn`` once; use ``vectorized=False`` for a user function that
+    only takes one snapshot."""
+    x = np.asarray(x)
+    lead = x.shape[: x.ndim - event_ndim]
+    if not lead:
+        raise ValueError("x has no time axis")
+    if vectorized:
+        out = np.asarray(fn(x, *args, **kw), dtype=float)
+        if out.shape != lead:
+            raise ValueError(f"{getattr(fn, '__name__', fn)} returned {out.shape}, "
+                             f"expected {lead}; use vectorized=False")
+        return out
+    out = np.empty(lead)
+    for idx in np.ndindex(*lead):
+        out[idx] = float(fn(x[idx], *args, **kw))
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# Safety (MATH.md §7.2)
+# --------------------------------------------------------------------------------------------
+def safety_violations(dmin: Array, d_s: float, t: Array | None = None) -> tuple[Array, Array]:
+    """Safety violations of a minimum-separation series ``dmin (..., T)``: the samples with
+    ``d_min < d_s`` (``d_s = 0.3`` m in MATH.md §7.2; use the collision distance for collisions).
+
+    Returns ``(count, first)``, both ``(...)``: the number of violating samples (int) and the
+    first violation time ``t[k]`` (the sample index ``k`` if ``t`` is None; NaN if none).
+    NaN samples never count."""
+    dmin = np.asarray(dmin, dtype=float)
+    bad = dmin < d_s
+    count = bad.sum(axis=-1)
+    k = np.argmax(bad, axis=-1)
+    when = np.arange(dmin.shape[-1], dtype=float) if t is None else np.asarray(t, dtype=float)
+    if when.shape != dmin.shape[-1:]:
+        raise ValueError(f"t {when.shape} does not match dmin {dmin.shape}")
+    first = np.where(count > 0, when[k], np.nan)
+    return count, first
+
+
+# --------------------------------------------------------------------------------------------
+# Chattering on a post-reaching window (MATH.md §7.1)
+# --------------------------------------------------------------------------------------------
+def total_variation_rate(u: Array, t: Array, t_start: float) -> Array:
+    """Total variation of the command per UAV per second on ``t >= t_start`` (MATH.md §7.1):
+
+    ``TV/s = Σ_k ||u_{k+1} - u_k||_1 / ((t_b - t_a) N)``,
+
+    the ``L1`` sum running over UAVs and axes and ``[t_a, t_b]`` spanning the valid samples.
+    Steps next to a NaN sample are left out.  ``u (..., T, N, dim)`` -> ``(...)``."""
+    w, tw = _window(u, t, t_start)
+    n = w.shape[-2]
+    valid = _finite_snapshot(w)
+    with _quiet():
+        tv = np.nansum(np.abs(np.diff(w, axis=-3)), axis=(-1, -2, -3))
+    return tv / (_valid_span(valid, tw) * n)
+
+
+def quasi_sliding_band(s: Array, t: Array, t_start: float) -> Array:
+    """Quasi-sliding band ``Δ = sup_{t ≥ t_start} |s(t)|`` over UAVs and axes (MATH.md §7.1).
+    ``s (..., T, N, dim)`` -> ``(...)``; NaN samples ignored (NaN if none valid)."""
+    w, _ = _window(s, t, t_start)
+    if w.shape[-3] == 0:
+        return np.full(w.shape[:-3], np.nan)
+    with _quiet():
+        return np.nanmax(np.abs(w), axis=(-1, -2, -3))
+
+
+def zero_crossing_rate(s: Array, t: Array, t_start: float) -> Array:
+    """Switching frequency: sign changes of ``s`` per second on ``t >= t_start``, per UAV-axis
+    channel, averaged over channels (MATH.md §7.1).  A square wave of frequency ``f`` gives
+    ``2f``.  Exact zeros and NaN samples carry the previous sign (``+, 0, -`` is one change).
+    ``s (..., T, N, dim)`` -> ``(...)``."""
+    w, tw = _window(s, t, t_start)
+    valid = _finite_snapshot(w)
+    sgn = np.sign(np.where(np.isfinite(w), w, 0.0))
+    tidx = np.arange(w.shape[-3]).reshape(-1, 1, 1)
+    last = np.maximum.accumulate(np.where(sgn != 0, tidx, -1), axis=-3)
+    filled = np.where(last >= 0, np.take_along_axis(sgn, np.maximum(last, 0), axis=-3), 0.0)
+    changes = np.sum(filled[..., 1:, :, :] * filled[..., :-1, :, :] < 0, axis=-3)
+    return np.mean(changes, axis=(-1, -2)) / _valid_span(valid, tw)
+
+
+def hf_power(u: Array, t: Array, t_start: float, f_cut: float, method: str = "periodogram",
+             nperseg: int | None = None) -> tuple[Array, Array]:
+    """High-frequency power of ``u - ū`` above ``f_cut`` Hz on ``t >= t_start`` (MATH.md §7.1):
+
+    ``P_HF = Σ_{f > f_c} S(f) Δf``  and  ``R_HF = P_HF / Σ_f S(f) Δf``,
+
+    from a one-sided ``scipy.signal`` PSD ``S`` (``"periodogram"`` or ``"welch"``), per UAV-axis
+    channel, then averaged over channels.  ``P_HF`` is in units of ``u²`` (a sine of amplitude
+    ``A`` above the cut gives ``A²/2``).  *Caveat:* ``R_HF`` is normalised and reads ``≈ 1``
+    whenever the tail is pure chatter, however small: always report ``P_HF`` (or the TV) too.
+    Uses the valid samples only, assumed uniformly spaced.  ``u (..., T, N, dim)`` -> two
+    ``(...)`` arrays (NaN with fewer than 4 valid samples; ``R_HF`` NaN for a constant ``u``)."""
+    w, tw = _window(u, t, t_start)
+    x, batch = _flat(w, 3)
+    valid = _finite_snapshot(x)
+    p_hf = np.full(x.shape[0], np.nan)
+    ratio = np.full(x.shape[0], np.nan)
+    for b in range(x.shape[0]):
+        k = np.flatnonzero(valid[b])
+        if k.size < 4:
+            continue
+        y = x[b, k].reshape(k.size, -1)
+        fs = 1.0 / np.median(np.diff(tw[k]))
+        if method == "periodogram":
+            f, s = signal.periodogram(y, fs=fs, detrend="constant", axis=0)
+        elif method == "welch":
+            f, s = signal.welch(y, fs=fs, detrend="constant", axis=0,
+                                nperseg=min(nperseg or 256, k.size))
+        else:
+            raise ValueError(f"unknown method {method!r}; use 'periodogram' or 'welch'")
+        df = f[1] - f[0]
+        hf = np.sum(s[f > f_cut], axis=0) * df
+        tot = np.sum(s, axis=0) * df
+        p_hf[b] = np.mean(hf)
+        with np.errstate(invalid="ignore", divide="ignore"), _quiet():
+            ratio[b] = np.nanmean(np.where(tot > 0, hf / tot, np.nan))
+    return p_hf.reshape(batch), ratio.reshape(batch)
+
+
+# --------------------------------------------------------------------------------------------
+# Oscillation on a post-settling window (MATH.md §7.1)
+# --------------------------------------------------------------------------------------------
+def position_peak_to_peak(p: Array, t: Array, t_start: float) -> Array:
+    """Peak-to-peak position oscillation per UAV on ``t >= t_start``:
+    ``max_axis (max_t p - min_t p)``.  ``p (..., T, N, dim)`` -> ``(..., N)``; NaN samples
+    ignored."""
+    w, _ = _window(p, t, t_start)
+    with _quiet():
+        ptp = np.nanmax(w, axis=-3) - np.nanmin(w, axis=-3)
+        return np.max(ptp, axis=-1)
+
+
+def position_rms(p: Array, t: Array, t_start: float) -> Array:
+    """RMS position oscillation per UAV about its window mean ``p̄_i`` on ``t >= t_start``:
+    ``sqrt(mean_t ||p_i(t) - p̄_i||²)``.  ``p (..., T, N, dim)`` -> ``(..., N)``; NaN samples
+    ignored."""
+    w, _ = _window(p, t, t_start)
+    with _quiet():
+        mean = np.nanmean(w, axis=-3, keepdims=True)
+        r2 = np.sum((w - mean) ** 2, axis=-1)
+        return np.sqrt(np.nanmean(r2, axis=-2))
+
+
+def velocity_rms(v: Array, t: Array, t_start: float) -> Array:
+    """RMS speed per UAV on ``t >= t_start``: ``sqrt(mean_t ||v_i(t)||²)`` (about zero, the
+    settled value).  ``v (..., T, N, dim)`` -> ``(..., N)``; NaN samples ignored."""
+    w, _ = _window(v, t, t_start)
+    with _quiet():
+        return np.sqrt(np.nanmean(np.sum(w**2, axis=-1), axis=-2))
+
+
+# --------------------------------------------------------------------------------------------
+# Convergence times (SPEC §7)
+# --------------------------------------------------------------------------------------------
+def _stays_time(err: Array, t: Array, band: float) -> Array:
+    """First valid time after which ``err (..., T)`` stays ``≤ band`` over the remaining valid
+    (finite) samples; NaN if the last valid sample is outside the band or none is valid."""
+    t = np.asarray(t, dtype=float)
+    if t.shape != err.shape[-1:]:
+        raise ValueError(f"t {t.shape} does not match the time axis of {err.shape}")
+    valid = np.isfinite(err)
+    idx = np.arange(err.shape[-1])
+    last_bad = np.max(np.where(valid & (err > band), idx, -1), axis=-1)
+    # first valid sample after the last out-of-band one
+    after = valid & (idx > last_bad[..., None])
+    ok = after.any(axis=-1)
+    k = np.argmax(after, axis=-1)
+    return np.where(ok, t[k], np.nan)
+
+
+def _snapshot_max(x: Array) -> Array:
+    """``(..., T, N) -> (..., T)`` max over UAVs, NaN if any UAV is NaN."""
+    return np.where(np.all(np.isfinite(x), axis=-1), np.max(np.where(np.isfinite(x), x, 0.0),
+                                                            axis=-1), np.nan)
+
+
+def reaching_time(s: Array, t: Array, band: float) -> Array:
+    """Reaching time: the first time after which ``max_{i,axis} |s|`` stays ``≤ band`` until the
+    end, over the samples where ``s`` is finite (the other stage's NaN samples are skipped).
+    ``s (..., T, N, dim)`` -> ``(...)``; NaN if never reached."""
+    s = np.asarray(s, dtype=float)
+    return _stays_time(_snapshot_max(np.max(np.abs(s), axis=-1)), t, band)
+
+
+def settling_time(p: Array, t: Array, band: float) -> Array:
+    """Settling time: the first time after which every UAV stays within ``band`` of its final
+    position (its last finite sample).  Measured against the end of the record, so a run that
+    has not settled reads close to its end.  ``p (..., T, N, dim)`` -> ``(...)``."""
+    p = np.asarray(p, dtype=float)
+    valid = _finite_snapshot(p)  # (..., T)
+    kl = p.shape[-3] - 1 - np.argmax(valid[..., ::-1], axis=-1)
+    final = np.take_along_axis(p, kl[..., None, None, None], axis=-3)
+    err = np.linalg.norm(p - final, axis=-1)
+    return np.where(valid.any(axis=-1), _stays_time(_snapshot_max(err), t, band), np.nan)
+
+
+def time_to_cluster(p: Array, t: Array, p_o: Array, radius: float) -> Array:
+    """Time to cluster: the first time after which every UAV stays within ``radius`` of the
+    cluster point ``p_o`` (``(dim,)`` or batched ``(..., dim)``).  ``p (..., T, N, dim)`` ->
+    ``(...)``; NaN if never."""
+    p = np.asarray(p, dtype=float)
+    p_o = np.asarray(p_o, dtype=float)
+    err = np.linalg.norm(p - p_o[..., None, None, :], axis=-1)
+    return _stays_time(_snapshot_max(err), t, radius)
+
+
+__all__ = [
+    "algebraic_connectivity",
+    "clustering_metric",
+    "clustering_metric_mean",
+    "cohesion_radius",
+    "deviation_energy",
+    "hf_power",
+    "mean_nearest_neighbour_distance",
+    "metric_functions",
+    "min_pairwise_distance",
+    "nearest_neighbour_distance",
+    "normalised_connectivity",
+    "order_parameter",
+    "order_parameter_headings",
+    "over_time",
+    "pair_distance_sum",
+    "position_peak_to_peak",
+    "position_rms",
+    "quasi_sliding_band",
+    "reaching_time",
+    "safety_violations",
+    "settling_time",
+    "time_to_cluster",
+    "total_variation_rate",
+    "velocity_mismatch",
+    "velocity_rms",
+]
