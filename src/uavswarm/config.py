@@ -88,6 +88,8 @@ class CruiseConfig(Strict):
     v_cruise: float = Field(10.0, gt=0, description="governor cruise speed [m/s]")
     omega_f: float = Field(0.5, gt=0, description="governor natural frequency ω_f [rad/s]")
     zeta: float = Field(1.0, gt=0, description="governor damping ratio ζ")
+    a_ref_fraction: float = Field(0.5, gt=0, le=1, description="governor acceleration limit "
+                                  "as a fraction of a_max")
     variant: Literal["equilibrium", "C2"] = Field(
         "equilibrium", description="equilibrium controller, or variant C2 of MATH.md")
 
@@ -350,8 +352,10 @@ def format_validation_error(e: ValidationError, source: str = "config") -> str:
         allowed = (", ".join(parent.model_fields) if isinstance(parent, type)
                    and issubclass(parent, BaseModel) else "see docs/cli.md")
         return f"{source}: unknown key {loc!r} (allowed here: {allowed})"
-    if "input" in err and err["type"] not in ("value_error", "assertion_error") and loc:
-        return f"{source}: {loc} = {err['input']!r}: {msg.lower()}"
+    if "input" in err and loc and not isinstance(err["input"], dict | BaseModel):
+        if err["type"] not in ("value_error", "assertion_error"):
+            msg = msg.lower()
+        return f"{source}: {loc} = {err['input']!r}: {msg}"
     where = f"{loc}: " if loc else ""
     return f"{source}: {where}{msg}"
 

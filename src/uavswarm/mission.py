@@ -137,6 +137,7 @@ def cruise_controller(cfg: Scenario, field: PairField) -> CruiseController:
     return CruiseController(field=field, p_o=np.asarray(cfg.field.p_o, float), k_a=cfg.field.k_a,
                             c=c.c, law=c.law, law_params=c.law_kwargs(), a_max=c.a_max,
                             v_cruise=c.v_cruise, omega_f=c.omega_f, zeta=c.zeta,
+                            a_ref_fraction=c.a_ref_fraction,
                             variant=c.variant, Tc=cfg.time.Tc)
 
 

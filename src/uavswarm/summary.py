@@ -1,40 +1,182 @@
 """Summary metrics of a finished run: one flat ``{name: float}`` dict per batch member.
 
-This is what ``metrics.json`` and the sweep tables hold.  Each entry is computed from the
-recorded trajectory by the array functions of :mod:`uavswarm.metrics`.
+This is what ``metrics.json`` and the sweep tables hold.  Every entry is computed from the
+recorded trajectory by the array functions of :mod:`uavswarm.metrics`; windows (SPEC §7, *ours*):
+
+* cruise chattering: from the cruise reaching time (``max|s|`` stays below ``metrics.s_band``)
+  to the end of the cruise stage; if ``s`` never reaches the band, the last ``tail_fraction`` of
+  the cruise stage;
+* oscillation: the last ``tail_fraction`` of the final stage (the post-settling window);
+* connectivity and deviation energy: the proximity graph of radius 1.5 (connectivity) or 1.2
+  (deviation energy, Olfati-Saber's ``r = 1.2 d``) times the final mean nearest-neighbour
+  distance, which is also the reference spacing ``d`` of the deviation energy.
+
+Users add entries with :func:`register_summary`: a function ``(ctx) -> dict[str, array (B,)]``.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
 import numpy as np
 
-from uavswarm.mission import Run
+from uavswarm import metrics as M
+from uavswarm.mission import Run, velocities_of
+
+Array = np.ndarray
 
 
-def _pair_distance_sum(p: np.ndarray) -> np.ndarray:
-    """``Σ_{i<j} d_ij`` over the last two axes ``(..., N, dim)``."""
-    diff = p[..., :, None, :] - p[..., None, :, :]
-    d = np.sqrt(np.sum(diff**2, axis=-1))
-    return 0.5 * d.sum(axis=(-1, -2))
+@dataclass(frozen=True)
+class Context:
+    """What a summary entry may read: the run and its recorded arrays ``(B, T, ...)``."""
+
+    run: Run
+    t: Array
+    p: Array
+    v: Array
+    cruise: Array  # (B, T) bool: sample belongs to the cruise stage
+    final_stage: Array  # (B, T) bool: sample belongs to the final stage
 
 
-def summarize(run: Run) -> list[dict[str, float]]:
-    """Summary metrics of every batch member of ``run``."""
+_entries: list[Callable[[Context], dict[str, Array]]] = []
+
+
+def register_summary(fn: Callable[[Context], dict[str, Array]]) -> Callable[[Context], dict]:
+    """Add a summary entry (decorator)."""
+    _entries.append(fn)
+    return fn
+
+
+def _masked(x: Array, mask: Array) -> Array:
+    m = mask.reshape(mask.shape + (1,) * (x.ndim - mask.ndim))
+    return np.where(m, x, np.nan)
+
+
+@register_summary
+def swarm_final(ctx: Context) -> dict[str, Array]:
+    cfg = ctx.run.cfg
+    pf = ctx.p[:, -1]
+    out = {
+        "final_C": M.clustering_metric(pf),
+        "final_C_bar": M.clustering_metric_mean(pf),
+        "initial_C": M.clustering_metric(ctx.p[:, 0]),
+        "final_mean_nn_distance": M.mean_nearest_neighbour_distance(pf),
+        "final_cohesion_radius": M.cohesion_radius(pf),
+        "final_max_radius": np.max(np.linalg.norm(pf - np.asarray(cfg.field.p_o), axis=-1),
+                                   axis=-1),
+    }
+    nn = out["final_mean_nn_distance"]
+    # proximity graph of radius 1.5 x the mean nearest-neighbour distance (d_0 would make the
+    # settled swarm a complete graph, lambda_2 = N, which says nothing)
+    out["final_algebraic_connectivity"] = np.array([
+        M.algebraic_connectivity(pf[b], 1.5 * float(nn[b])) for b in range(pf.shape[0])])
+    out["final_deviation_energy"] = np.array([
+        M.deviation_energy(pf[b], float(nn[b]), 1.2 * float(nn[b])) for b in range(pf.shape[0])])
+    return out
+
+
+@register_summary
+def safety(ctx: Context) -> dict[str, Array]:
+    res = ctx.run.result
+    d_s = ctx.run.cfg.field.d_s
+    count, first = M.safety_violations(res.min_distance, d_s, res.t_samples)
+    return {"min_distance": np.min(res.min_distance, axis=-1),
+            "collision_samples": count.astype(float), "first_collision_time": first}
+
+
+@register_summary
+def convergence(ctx: Context) -> dict[str, Array]:
+    cfg = ctx.run.cfg
+    mc = cfg.metrics
+    p_fin = _masked(ctx.p, ctx.final_stage)
+    return {
+        "switch_time": ctx.run.switch_time,
+        "time_to_cluster": M.time_to_cluster(ctx.p, ctx.t, np.asarray(cfg.field.p_o),
+                                             mc.cluster_radius),
+        "settling_time": M.settling_time(p_fin, ctx.t, mc.settle_band),
+    }
+
+
+def _tail_start(t: Array, mask: Array, fraction: float) -> Array:
+    """Per member: start of the last ``fraction`` of the masked span."""
+    out = np.full(mask.shape[0], np.nan)
+    for b in range(mask.shape[0]):
+        k = np.flatnonzero(mask[b])
+        if k.size:
+            t0, t1 = t[k[0]], t[k[-1]]
+            out[b] = t1 - fraction * (t1 - t0)
+    return out
+
+
+@register_summary
+def oscillation(ctx: Context) -> dict[str, Array]:
+    frac = ctx.run.cfg.metrics.tail_fraction
+    t0 = _tail_start(ctx.t, ctx.final_stage, frac)
+    keys = ("osc_ptp_max", "osc_ptp_mean", "osc_rms_mean", "osc_velocity_rms_mean")
+    out = {k: np.full(ctx.p.shape[0], np.nan) for k in keys}
+    for b in range(ctx.p.shape[0]):
+        if not np.isfinite(t0[b]):
+            continue
+        pb = _masked(ctx.p[b], ctx.final_stage[b])
+        vb = _masked(ctx.v[b], ctx.final_stage[b])
+        ptp = M.position_peak_to_peak(pb, ctx.t, t0[b])
+        out["osc_ptp_max"][b] = np.nanmax(ptp)
+        out["osc_ptp_mean"][b] = np.nanmean(ptp)
+        out["osc_rms_mean"][b] = np.nanmean(M.position_rms(pb, ctx.t, t0[b]))
+        out["osc_velocity_rms_mean"][b] = np.nanmean(M.velocity_rms(vb, ctx.t, t0[b]))
+    return out
+
+
+@register_summary
+def cruise_chattering(ctx: Context) -> dict[str, Array]:
+    sig = ctx.run.result.signals
+    keys = ("cruise_reaching_time", "cruise_window_start", "cruise_tv_rate", "cruise_band",
+            "cruise_zero_crossing_rate", "cruise_hf_power", "cruise_hf_ratio")
+    out = {k: np.full(ctx.p.shape[0], np.nan) for k in keys}
+    if "s" not in sig or not ctx.cruise.any():
+        return out
+    mc = ctx.run.cfg.metrics
+    s = _masked(sig["s"], ctx.cruise)
+    a = _masked(sig["a_cmd"], ctx.cruise)
+    t_reach = M.reaching_time(s, ctx.t, mc.s_band)
+    t_tail = _tail_start(ctx.t, ctx.cruise, mc.tail_fraction)
+    start = np.where(np.isfinite(t_reach), t_reach, t_tail)
+    out["cruise_reaching_time"] = t_reach
+    out["cruise_window_start"] = start
+    for b in range(ctx.p.shape[0]):
+        if not np.isfinite(start[b]):
+            continue
+        out["cruise_tv_rate"][b] = M.total_variation_rate(a[b], ctx.t, start[b])
+        out["cruise_band"][b] = M.quasi_sliding_band(s[b], ctx.t, start[b])
+        out["cruise_zero_crossing_rate"][b] = M.zero_crossing_rate(s[b], ctx.t, start[b])
+        hf, ratio = M.hf_power(a[b], ctx.t, start[b], mc.hf_cutoff)
+        out["cruise_hf_power"][b], out["cruise_hf_ratio"][b] = hf, ratio
+    return out
+
+
+def context(run: Run) -> Context:
     cfg = run.cfg
     res = run.result
     p = res.x[..., : cfg.dim]
-    n = cfg.n_agents
-    out = []
-    for b in range(p.shape[0]):
-        pf = p[b, -1]
-        dsum = float(_pair_distance_sum(pf)) if n > 1 else float("nan")
-        npairs = n * (n - 1) / 2
-        out.append({
-            "seed": float(run.seeds[b]),
-            "final_C": 1.0 / dsum if n > 1 else float("nan"),
-            "final_C_bar": npairs / dsum if n > 1 else float("nan"),
-            "min_distance": float(np.min(res.min_distance[b])),
-            "collision_samples": float(res.events["violation_samples"][b]),
-            "switch_time": float(run.switch_time[b]),
-        })
-    return out
+    b, t_n = p.shape[:2]
+    if cfg.stage == "mission":
+        stage = res.signals["stage"]
+        cruise, final = stage == 0, stage == 1
+    elif cfg.stage == "cruise":
+        cruise, final = np.ones((b, t_n), bool), np.ones((b, t_n), bool)
+    else:
+        cruise, final = np.zeros((b, t_n), bool), np.ones((b, t_n), bool)
+    return Context(run, res.t, p, velocities_of(run), cruise, final)
+
+
+def summarize(run: Run) -> list[dict[str, float]]:
+    """Summary metrics of every batch member of ``run`` (NaN where a metric does not apply)."""
+    ctx = context(run)
+    cols: dict[str, Any] = {"seed": np.asarray(run.seeds, dtype=float)}
+    for fn in _entries:
+        cols.update(fn(ctx))
+    n = len(run.seeds)
+    return [{k: float(np.asarray(v, dtype=float).reshape(n)[b]) for k, v in cols.items()}
+            for b in range(n)]

@@ -5,8 +5,8 @@ Step per control sample ``t_k`` (all arrays ``(B, N, dim)``):
 
 1. equilibrium controller (Sec. 3.3, reconstructed [R-low]):
    ``p_d = p_O + (1/k_a) Σ_j F_rep,ij`` (variant ``C2``: ``p_d = p_O``);
-2. reference governor (*ours*): second-order command filter with speed limit,
-   ``p̈_r = 2ζω_f (sat_{v_cruise}((ω_f/2ζ)(p_d - p_r)) - ṗ_r)``, integrated exactly over ``T_c``;
+2. reference governor (*ours*): second-order command filter with speed and acceleration limits,
+   ``p̈_r = sat(2ζω_f (sat_{v_cruise}((ω_f/2ζ)(p_d - p_r)) - ṗ_r))``, exact over ``T_c``;
 3. desired-position SMC (Eqs. 31-34, reconstructed [R-med]): ``e = p - p_r``,
    ``s = c e + ė``, ``a_cmd = p̈_r - c ė + R(s)`` (``C2`` adds ``a_rep``), ``|a_cmd| ≤ a_max``.
 """
@@ -32,13 +32,15 @@ def equilibrium_reference(p_o: Array, f_rep: Array, k_a: float) -> Array:
 
 
 def governor_acceleration(p_d: Array, p_r: Array, v_r: Array, omega_f: float, zeta: float,
-                          v_cruise: float) -> Array:
-    """Reference governor (*ours*): ``p̈_r = 2ζω_f (sat_{v_cruise}((ω_f/2ζ)(p_d - p_r)) - ṗ_r)``.
+                          v_cruise: float, a_ref_max: float = np.inf) -> Array:
+    """Reference governor (*ours*):
+    ``p̈_r = sat_{a_ref_max}(2ζω_f (sat_{v_cruise}((ω_f/2ζ)(p_d - p_r)) - ṗ_r))``.
 
     Linear second-order filter of natural frequency ``ω_f`` and damping ``ζ`` for small errors,
-    cruising at speed ``v_cruise`` for large ones."""
+    cruising at speed ``v_cruise`` for large ones; its acceleration stays below ``a_ref_max``
+    (default ``a_max/2``) so that the UAV, limited to ``a_max``, can follow it."""
     v_des = saturate_norm((omega_f / (2.0 * zeta)) * (p_d - p_r), v_cruise)
-    return 2.0 * zeta * omega_f * (v_des - v_r)
+    return saturate_norm(2.0 * zeta * omega_f * (v_des - v_r), a_ref_max)
 
 
 def sliding_variable(e: Array, e_dot: Array, c: float) -> Array:
@@ -93,6 +95,7 @@ class CruiseController:
     v_cruise: float = 10.0
     omega_f: float = 0.5
     zeta: float = 1.0
+    a_ref_fraction: float = 0.5
     variant: str = "equilibrium"  # or "C2"
     mass: float = 1.0
     Tc: float = 0.05
@@ -110,7 +113,8 @@ class CruiseController:
         else:
             p_d = equilibrium_reference(self.p_o, f_rep * self.mass, self.k_a)
         p_r, v_r = state["p_r"], state["v_r"]
-        a_r = governor_acceleration(p_d, p_r, v_r, self.omega_f, self.zeta, self.v_cruise)
+        a_r = governor_acceleration(p_d, p_r, v_r, self.omega_f, self.zeta, self.v_cruise,
+                                    self.a_ref_fraction * self.a_max)
         e, e_dot = p - p_r, v - v_r
         s = sliding_variable(e, e_dot, self.c)
         law = reaching_laws[self.law]

@@ -1,0 +1,329 @@
+"""The ``uavswarm`` command (typer + rich).
+
+Bad input (config, flags, files) prints one line naming the field, the value and what is
+allowed, and exits with code 2; nothing is written to ``--out`` unless the run finishes, and then
+every file appears by rename, never half-written.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+import tomli_w
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+from rich.table import Table
+
+from uavswarm.config import PRESETS, ConfigError, Scenario, load_scenario, schema_rows
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help="Simulate UAV swarms that cruise to a target and cluster there "
+                       "(Li et al., Drones 2025).")
+console = Console()
+err_console = Console(stderr=True)
+
+
+def fail(msg: str, code: int = 2) -> None:
+    """Print one error line and exit (2 = bad input)."""
+    err_console.print(f"[bold red]error:[/] {msg}", highlight=False, soft_wrap=True)
+    raise typer.Exit(code)
+
+
+def prepare_out(out: Path) -> Path:
+    """Check ``--out`` is (or can be made) a writable directory, before any work is done."""
+    if out.exists() and not out.is_dir():
+        fail(f"--out {str(out)!r} is an existing file; give a directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".write-test.", dir=out)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as e:
+        fail(f"--out {str(out)!r} is not writable ({e.strerror}); choose a writable directory")
+    return out
+
+
+def publish(staging: Path, out: Path) -> list[Path]:
+    """Move every file of ``staging`` into ``out`` by rename, then remove ``staging``."""
+    moved = []
+    for item in sorted(staging.iterdir()):
+        target = out / item.name
+        if target.is_dir() and not target.is_symlink():
+            shutil.rmtree(target)
+        os.replace(item, target)
+        moved.append(target)
+    staging.rmdir()
+    return moved
+
+
+def _aggregate(per_seed: list[dict[str, float]]) -> dict[str, Any]:
+    keys = [k for k in per_seed[0] if k != "seed"]
+    mean, ci = {}, {}
+    for k in keys:
+        vals = np.array([r[k] for r in per_seed], dtype=float)
+        vals = vals[np.isfinite(vals)]
+        if vals.size == 0:
+            mean[k], ci[k] = None, None
+            continue
+        mean[k] = float(vals.mean())
+        half = 1.96 * vals.std(ddof=1) / np.sqrt(vals.size) if vals.size > 1 else float("nan")
+        ci[k] = [float(vals.mean() - half), float(vals.mean() + half)]
+    return {"mean": mean, "ci95": ci, "n_seeds": len(per_seed)}
+
+
+def _json_safe(obj: Any) -> Any:
+    if isinstance(obj, float) and not np.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_json_safe(v) for v in obj]
+    return obj
+
+
+@app.command()
+def run(
+    file: Annotated[Path | None, typer.Argument(help="scenario TOML file")] = None,
+    preset: Annotated[str | None, typer.Option(help="preset name (see `uavswarm presets`)")]
+    = None,
+    set_: Annotated[list[str] | None, typer.Option("--set", help="override: key=value "
+                                                   "(TOML value), repeatable")] = None,
+    out: Annotated[Path, typer.Option(help="results directory")] = Path("out"),
+    seeds: Annotated[int, typer.Option(min=1, help="run this many seeds (seed, seed+1, ...) "
+                                       "as one batch")] = 1,
+    trajectory: Annotated[bool | None, typer.Option(help="write trajectory (default: on for "
+                                                    "up to 16 seeds)")] = None,
+    plots: Annotated[bool | None, typer.Option(help="write plots (default: output.plots)")]
+    = None,
+    quiet: Annotated[bool, typer.Option(help="no progress bar")] = False,
+) -> None:
+    """Run a scenario; write trajectory, metrics.json, config.toml and plots into --out."""
+    from uavswarm.engine import SimulationError
+    from uavswarm.io import to_dataset, write_dataset
+    from uavswarm.mission import run_scenario
+    from uavswarm.summary import summarize
+
+    if file is None and preset is None:
+        fail("give a scenario FILE or --preset NAME (see `uavswarm presets`)")
+    try:
+        cfg = load_scenario(file, preset, set_ or [])
+    except ConfigError as e:
+        fail(str(e))
+    out = prepare_out(out)
+    seed_list = [cfg.seed + i for i in range(seeds)]
+    total = cfg.n_steps + 1
+    every = max(1, total // 200)
+    try:
+        with Progress(TextColumn("[bold]{task.description}"), BarColumn(),
+                      TextColumn("{task.percentage:>5.1f}%"), TimeElapsedColumn(),
+                      TextColumn("eta"), TimeRemainingColumn(), console=err_console,
+                      disable=quiet, transient=False) as bar:
+            task = bar.add_task(f"{cfg.name} ({cfg.stage}, N={cfg.n_agents}, "
+                                f"{len(seed_list)} seed{'s' * (len(seed_list) > 1)})",
+                                total=total)
+
+            def progress(k: int) -> None:
+                if k % every == 0 or k == total - 1:
+                    bar.update(task, completed=k + 1)
+
+            result = run_scenario(cfg, seed_list, progress=progress)
+    except SimulationError as e:
+        fail(f"simulation stopped: {e}; nothing was written", code=1)
+    except ConfigError as e:
+        fail(str(e))
+    per_seed = summarize(result)
+    staging = Path(tempfile.mkdtemp(prefix=".partial-run.", dir=out))
+    try:
+        if len(seed_list) == 1:
+            body: dict[str, Any] = {"scenario": cfg.name, "stage": cfg.stage, **per_seed[0]}
+        else:
+            body = {"scenario": cfg.name, "stage": cfg.stage, "seeds": seed_list,
+                    **_aggregate(per_seed), "per_seed": per_seed}
+        (staging / "metrics.json").write_text(json.dumps(_json_safe(body), indent=2) + "\n")
+        (staging / "config.toml").write_text(tomli_w.dumps(_toml_safe(cfg)))
+        want_traj = trajectory if trajectory is not None else len(seed_list) <= 16
+        want_plots = plots if plots is not None else cfg.output.plots
+        if want_traj or want_plots:
+            ds = to_dataset(result)
+            if want_traj:
+                write_dataset(ds, staging, cfg.output.format)
+            if want_plots:
+                from uavswarm.viz.plots import save_run_plots
+
+                save_run_plots(ds, staging)
+        written = publish(staging, out)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    _print_metrics(body if len(seed_list) == 1 else body["mean"], title=f"{cfg.name} metrics"
+                   + ("" if len(seed_list) == 1 else f" (mean of {len(seed_list)} seeds)"))
+    console.print(f"wrote {', '.join(p.name for p in written)} to {out}/", highlight=False)
+
+
+def _toml_safe(cfg: Scenario) -> dict[str, Any]:
+    def clean(v: Any) -> Any:
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items() if x is not None}
+        if isinstance(v, list | tuple):
+            return [clean(x) for x in v]
+        if isinstance(v, float) and not np.isfinite(v):
+            return 1e308 if v > 0 else -1e308
+        return v
+
+    return clean(cfg.model_dump(mode="json"))
+
+
+def _print_metrics(m: dict[str, Any], title: str) -> None:
+    table = Table(title=title, show_header=True)
+    table.add_column("metric")
+    table.add_column("value", justify="right")
+    for k, v in m.items():
+        if k in ("scenario", "stage"):
+            continue
+        if isinstance(v, float):
+            table.add_row(k, f"{v:.6g}")
+        elif v is None:
+            table.add_row(k, "—")
+        elif isinstance(v, int | str):
+            table.add_row(k, str(v))
+    console.print(table)
+
+
+@app.command()
+def presets() -> None:
+    """List the built-in scenarios."""
+    table = Table(title="presets")
+    table.add_column("name")
+    table.add_column("stage")
+    table.add_column("description")
+    for name, data in PRESETS.items():
+        table.add_row(name, data.get("stage", "mission"), data.get("description", ""))
+    console.print(table)
+
+
+@app.command()
+def show(file: Annotated[Path, typer.Argument(help="trajectory (.nc/.zarr) or results dir")]
+         ) -> None:
+    """Summarise a results file."""
+    from uavswarm.io import open_trajectory
+
+    try:
+        ds = open_trajectory(file)
+    except FileNotFoundError as e:
+        fail(str(e))
+    except (OSError, ValueError) as e:
+        fail(f"{file}: not a uavswarm trajectory ({e})")
+    if "config" not in ds.attrs:
+        fail(f"{file}: not a uavswarm trajectory (no config attribute)")
+    cfg = json.loads(ds.attrs["config"])
+    t = ds["time"].values
+    table = Table(title=f"{file}", show_header=False)
+    rows = [
+        ("scenario", cfg["name"]), ("stage", cfg["stage"]), ("N", str(cfg["n_agents"])),
+        ("seeds", ds.attrs.get("seeds", "")), ("time", f"{t[0]:g} .. {t[-1]:g} s, "
+                                               f"{t.size} samples"),
+        ("Tc / n_sub", f"{ds.attrs.get('Tc')} s / {ds.attrs.get('n_sub')}"),
+        ("schedule", f"{cfg['field']['schedule']} (rule {cfg['field']['rule']})"),
+        ("reaching law", cfg["cruise"]["law"]),
+        ("stage switch", ds.attrs.get("switch_time", "")),
+        ("variables", ", ".join(ds.data_vars)),
+        ("version / git", f"{ds.attrs.get('uavswarm_version')} / "
+                          f"{ds.attrs.get('git_revision')}"),
+        ("created", ds.attrs.get("created", "")),
+    ]
+    for k, v in rows:
+        table.add_row(k, str(v))
+    console.print(table)
+    mfile = (file if file.is_dir() else file.parent) / "metrics.json"
+    if mfile.exists():
+        m = json.loads(mfile.read_text())
+        _print_metrics(m if "mean" not in m else m["mean"], title="metrics.json")
+
+
+@app.command("table")
+def table_cmd(
+    schedule: Annotated[str, typer.Option(help="schedule name")] = "segmented",
+    rule: Annotated[str, typer.Option(help="segment rule A-D")] = "A",
+    eta0: Annotated[float, typer.Option(help="η_0")] = 1.0,
+    d_s: Annotated[float, typer.Option("--d-s", help="d_s [m]")] = 0.3,
+    d0: Annotated[float, typer.Option(help="d_0 [m]")] = 14.3,
+    n: Annotated[int, typer.Option(help="number of segments")] = 7,
+) -> None:
+    """Print the segment table (our Table 2) of a coefficient schedule."""
+    from uavswarm.config import FieldConfig
+    from uavswarm.fields import make_schedule
+
+    try:
+        fc = FieldConfig(schedule=schedule, rule=rule, eta0=eta0, d_s=d_s, d0=d0, n_segments=n)
+    except Exception as e:  # pydantic ValidationError
+        from pydantic import ValidationError
+
+        if isinstance(e, ValidationError):
+            from uavswarm.config import format_validation_error
+
+            fail(format_validation_error(e, "table"))
+        raise
+    sch = make_schedule(fc.schedule, eta0=fc.eta0, d_s=fc.d_s, d0=fc.d0, n=fc.n_segments,
+                        rule=fc.rule)
+    default = PRESETS["paper-mission"]
+    used = Scenario(**default).field
+    tab = Table(title=f"repulsion coefficient: {sch.name} ({sch.description})")
+    for col in ("k", "d range [m]", "η at start", "η at end"):
+        tab.add_column(col, justify="right")
+    for k, (lo, hi, e_lo, e_hi) in enumerate(sch.table()):
+        tab.add_row(str(k), f"({lo:g}, {hi:g}]", f"{e_lo:.4f}", f"{e_hi:.4f}")
+    tab.add_row("—", f"> {sch.d0:g}", "0", "0")
+    console.print(tab)
+    same = (used.schedule, used.rule) == (schedule, rule)
+    console.print(f"the presets use schedule {used.schedule!r}, rule {used.rule}"
+                  + (" (this table)" if same else ""), highlight=False)
+
+
+@app.command()
+def schema(markdown: Annotated[bool, typer.Option(help="print a Markdown table")] = False
+           ) -> None:
+    """List every scenario key with its default, unit and meaning."""
+    rows = schema_rows()
+    if markdown:
+        print("| key | default | meaning [unit] |\n|---|---|---|")
+        for k, d, desc in rows:
+            print(f"| `{k}` | `{d}` | {desc} |")
+        return
+    tab = Table(title="scenario keys")
+    for col in ("key", "default", "meaning [unit]"):
+        tab.add_column(col)
+    for r in rows:
+        tab.add_row(*r)
+    console.print(tab)
+
+
+def _register_optional() -> None:
+    try:
+        from uavswarm.sweep_cli import sweep_app
+    except ImportError:
+        return
+    app.add_typer(sweep_app, name="sweep")
+
+
+_register_optional()
+
+
+def main() -> None:
+    """Console entry point."""
+    try:
+        app()
+    except KeyboardInterrupt:
+        err_console.print("interrupted; nothing half-written was left in --out")
+        sys.exit(130)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,1 @@
+"""Controllers: cruise SMC, cluster backstepping, plain APF, baselines."""

@@ -1,0 +1,221 @@
+"""Plots of one run, from its trajectory Dataset (:func:`uavswarm.io.to_dataset`).
+
+All functions take a Dataset of one run (a batch is reduced to its first seed) and return a
+matplotlib Figure; :func:`save_run_plots` writes the standard set as PNG files atomically.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+import xarray as xr
+from matplotlib.figure import Figure
+
+from uavswarm import metrics
+
+
+def _one(ds: xr.Dataset) -> xr.Dataset:
+    return ds.isel(seed=0) if "seed" in ds.dims else ds
+
+
+def _cfg(ds: xr.Dataset) -> dict:
+    return json.loads(ds.attrs["config"])
+
+
+def _switch(ds: xr.Dataset) -> float | None:
+    vals = json.loads(ds.attrs.get("switch_time", "[]"))
+    return vals[0] if vals and vals[0] is not None else None
+
+
+def _mark_switch(ax: plt.Axes, ds: xr.Dataset) -> None:
+    ts = _switch(ds)
+    if ts is not None:
+        ax.axvline(ts, color="0.3", ls=":", lw=1.2, label=f"stage switch ({ts:.1f} s)")
+
+
+def plot_trajectories(ds: xr.Dataset) -> Figure:
+    """UAV paths in the plane with start (○) and end (×) markers, the target and ``d_0``."""
+    ds = _one(ds)
+    cfg = _cfg(ds)
+    p = ds["position"].values
+    fig, ax = plt.subplots(figsize=(7, 6))
+    cmap = plt.get_cmap("viridis")
+    n = p.shape[1]
+    for i in range(n):
+        ax.plot(p[:, i, 0], p[:, i, 1], lw=0.8, color=cmap(i / max(n - 1, 1)))
+    ax.plot(p[0, :, 0], p[0, :, 1], "o", mfc="none", mec="k", ms=5, label="start")
+    ax.plot(p[-1, :, 0], p[-1, :, 1], "x", color="crimson", ms=5, label="end")
+    ts = _switch(ds)
+    if ts is not None:
+        k = int(np.searchsorted(ds["time"].values, ts))
+        ax.plot(p[k, :, 0], p[k, :, 1], ".", color="tab:orange", ms=4, label="at stage switch")
+    p_o = cfg["field"]["p_o"]
+    ax.plot(p_o[0], p_o[1], "*", color="gold", mec="k", ms=14, label="target $p_O$")
+    circ = plt.Circle((p_o[0], p_o[1]), cfg["field"]["d0"], fill=False, ls="--", color="0.5",
+                      label=f"$d_0$ = {cfg['field']['d0']} m")
+    ax.add_patch(circ)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(f"{cfg['name']}: N = {n}, {cfg['stage']}")
+    ax.legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def plot_clustering(ds: xr.Dataset) -> Figure:
+    """Clustering metric ``C = 1/Σ d_ij`` and ``C̄ = 1/mean d_ij`` over time."""
+    ds = _one(ds)
+    p = ds["position"].values
+    t = ds["time"].values
+    dsum = np.array([metrics.pair_distance_sum(pk) for pk in p])
+    n = p.shape[1]
+    fig, ax = plt.subplots(figsize=(7, 3.8))
+    ax.plot(t, 1.0 / dsum, color="tab:blue", label="$C = 1/\\sum d_{ij}$")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("C [1/m]", color="tab:blue")
+    ax.set_yscale("log")
+    ax2 = ax.twinx()
+    ax2.plot(t, n * (n - 1) / 2 / dsum, color="tab:red", ls="--", label="$\\bar C$")
+    ax2.set_ylabel("$\\bar C$ = 1/mean $d_{ij}$ [1/m]", color="tab:red")
+    ax2.set_yscale("log")
+    _mark_switch(ax, ds)
+    ax.legend(loc="upper left", fontsize=8)
+    ax.set_title("clustering metric")
+    fig.tight_layout()
+    return fig
+
+
+def plot_min_distance(ds: xr.Dataset) -> Figure:
+    """Minimum pairwise distance with the safety distance ``d_s``."""
+    ds = _one(ds)
+    cfg = _cfg(ds)
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    ax.plot(ds["time"], ds["min_distance"], color="k", lw=1, label="min $d_{ij}$")
+    d_s = cfg["field"]["d_s"]
+    ax.axhline(d_s, color="crimson", ls="--", label=f"$d_s$ = {d_s} m")
+    _mark_switch(ax, ds)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("distance [m]")
+    ax.set_ylim(bottom=0)
+    ax.legend(fontsize=8)
+    ax.set_title("minimum pairwise distance")
+    fig.tight_layout()
+    return fig
+
+
+def plot_cruise_signals(ds: xr.Dataset, agents: tuple[int, ...] = (0, 1, 2)) -> Figure:
+    """``a_cmd`` and ``s`` (x axis) of a few UAVs during the cruise stage."""
+    ds = _one(ds)
+    fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    t = ds["time"].values
+    agents = tuple(a for a in agents if a < ds.sizes["agent"])
+    for name, ax, unit in (("a_cmd", axes[0], "m/s²"), ("s", axes[1], "m/s")):
+        if name not in ds:
+            ax.text(0.5, 0.5, f"no {name} in this run", ha="center", transform=ax.transAxes)
+            continue
+        for a in agents:
+            ax.plot(t, ds[name].values[:, a, 0], lw=0.8, label=f"UAV {a}")
+        ax.set_ylabel(f"{name}$_x$ [{unit}]")
+        _mark_switch(ax, ds)
+    if "s" in ds:
+        s = ds["s"].values
+        finite = np.isfinite(s).any(axis=(1, 2))
+        if finite.any():
+            axes[1].set_xlim(t[0], t[finite][-1] * 1.05)
+    axes[0].legend(fontsize=8, ncol=4)
+    axes[0].set_title("cruise stage: commanded acceleration and sliding variable")
+    axes[1].set_xlabel("time [s]")
+    fig.tight_layout()
+    return fig
+
+
+def plot_overview(ds: xr.Dataset) -> Figure:
+    """Four panels: paths, C̄, min distance, ``a_cmd`` -- the README picture."""
+    ds = _one(ds)
+    cfg = _cfg(ds)
+    p = ds["position"].values
+    t = ds["time"].values
+    n = p.shape[1]
+    fig, axs = plt.subplots(2, 2, figsize=(11, 8))
+    ax = axs[0, 0]
+    for i in range(n):
+        ax.plot(p[:, i, 0], p[:, i, 1], lw=0.7)
+    ax.plot(p[0, :, 0], p[0, :, 1], "o", mfc="none", mec="k", ms=4, label="start")
+    ax.plot(p[-1, :, 0], p[-1, :, 1], "x", color="crimson", ms=4, label="end")
+    ax.plot(*cfg["field"]["p_o"][:2], "*", color="gold", mec="k", ms=12, label="target")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_title(f"paths (N = {n})")
+    ax.legend(fontsize=7)
+    dsum = np.array([metrics.pair_distance_sum(pk) for pk in p])
+    ax = axs[0, 1]
+    ax.plot(t, n * (n - 1) / 2 / dsum)
+    ax.set_yscale("log")
+    ax.set_title("$\\bar C$ = 1/mean $d_{ij}$ [1/m]")
+    _mark_switch(ax, ds)
+    ax.legend(fontsize=7)
+    ax = axs[1, 0]
+    ax.plot(t, ds["min_distance"], "k", lw=1)
+    ax.axhline(cfg["field"]["d_s"], color="crimson", ls="--", label="$d_s$")
+    ax.set_ylim(bottom=0)
+    ax.set_title("min pairwise distance [m]")
+    _mark_switch(ax, ds)
+    ax.legend(fontsize=7)
+    ax = axs[1, 1]
+    if "a_cmd" in ds:
+        for a in range(min(3, n)):
+            ax.plot(t, ds["a_cmd"].values[:, a, 0], lw=0.8, label=f"UAV {a}")
+        ax.set_title("cruise $a_{cmd,x}$ [m/s²]")
+        ax.legend(fontsize=7)
+    elif "v_cmd" in ds:
+        for a in range(min(3, n)):
+            ax.plot(t, ds["v_cmd"].values[:, a], lw=0.8, label=f"UAV {a}")
+        ax.set_title("cluster speed command v [m/s]")
+    for a in axs[1]:
+        a.set_xlabel("time [s]")
+    fig.suptitle(f"uavswarm {cfg['name']}")
+    fig.tight_layout()
+    return fig
+
+
+PLOTS = {
+    "trajectories.png": plot_trajectories,
+    "clustering.png": plot_clustering,
+    "min_distance.png": plot_min_distance,
+    "cruise_signals.png": plot_cruise_signals,
+    "overview.png": plot_overview,
+}
+
+
+def save_figure(fig: Figure, path: Path, dpi: int = 110) -> None:
+    """Save ``fig`` as PNG through a temporary file and a rename."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".png", dir=path.parent)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=dpi)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    finally:
+        plt.close(fig)
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def save_run_plots(ds: xr.Dataset, directory: Path) -> list[Path]:
+    """Write the standard plots of a run into ``directory``."""
+    out = []
+    for name, fn in PLOTS.items():
+        if name == "cruise_signals.png" and "a_cmd" not in ds:
+            continue
+        path = directory / name
+        save_figure(fn(ds), path)
+        out.append(path)
+    return out

@@ -1,0 +1,97 @@
+"""The paper mission end to end: convergence, dt-independence, determinism, batching."""
+
+import numpy as np
+import pytest
+
+from uavswarm import metrics
+from uavswarm.config import load_scenario
+from uavswarm.mission import run_scenario, spaced_uniform
+from uavswarm.summary import summarize
+
+SEEDS = [0, 1, 2, 3]
+
+
+@pytest.fixture(scope="module")
+def mission_runs():
+    cfg = load_scenario(preset="paper-mission")
+    return cfg, run_scenario(cfg, seeds=SEEDS)
+
+
+def test_paper_mission_converges_for_several_seeds(mission_runs):
+    cfg, run = mission_runs
+    p = run.result.x[..., :2]
+    final_r = np.linalg.norm(p[:, -1], axis=-1)
+    assert np.all(final_r <= cfg.metrics.cluster_radius)          # every UAV inside the radius
+    assert np.all(run.result.events["violation_samples"] == 0)    # no collision (d < d_s)
+    assert np.all(run.result.min_distance > cfg.field.d_s)
+    assert np.all(np.isfinite(run.switch_time))                   # every member switched
+    assert np.all(run.switch_time < 40)
+    c = np.stack([[1.0 / metrics.pair_distance_sum(pk) for pk in pb] for pb in p])
+    assert np.all(c[:, -1] > 3 * c[:, 0])                         # C rising: compact cluster
+    k_switch = np.searchsorted(run.result.t, run.switch_time)
+    for b in range(len(SEEDS)):                                   # and still rising after switch
+        assert c[b, -1] > c[b, k_switch[b]]
+
+
+def test_summary_has_the_issue_metrics(mission_runs):
+    _, run = mission_runs
+    rows = summarize(run)
+    assert len(rows) == len(SEEDS)
+    for key in ("final_C", "final_C_bar", "min_distance", "collision_samples",
+                "time_to_cluster", "cruise_tv_rate", "cruise_band", "cruise_zero_crossing_rate",
+                "cruise_hf_power", "cruise_hf_ratio"):
+        assert key in rows[0], key
+        assert all(np.isfinite(r[key]) for r in rows), key
+
+
+def test_batch_equals_single_runs(mission_runs):
+    cfg, run = mission_runs
+    single = run_scenario(cfg, seeds=[SEEDS[2]])
+    np.testing.assert_array_equal(single.result.x[0], run.result.x[2])
+
+
+def test_same_config_and_seed_give_identical_arrays():
+    cfg = load_scenario(preset="paper-mission", overrides=["time.duration=30",
+                                                           "disturbance.accel_noise_std=0.05",
+                                                           "disturbance.position_noise_std=0.01"])
+    a = run_scenario(cfg).result
+    b = run_scenario(cfg).result
+    np.testing.assert_array_equal(a.x, b.x)
+    for k in a.signals:
+        np.testing.assert_array_equal(a.signals[k], b.signals[k])
+    c = run_scenario(cfg.model_copy(update={"seed": 1})).result
+    assert not np.array_equal(a.x, c.x)
+
+
+@pytest.mark.parametrize("preset", ["paper-mission", "paper-cluster"])
+def test_results_unchanged_when_plant_step_halved(preset):
+    """Refining the plant step alone (n_sub 4 -> 8) changes positions by < 1e-4 m."""
+    runs = [run_scenario(load_scenario(preset=preset, overrides=[f"time.n_sub={n}"]),
+                         seeds=[0, 1]).result.x[..., :2] for n in (4, 8)]
+    assert np.abs(runs[0] - runs[1]).max() < 1e-4
+
+
+def test_disturbed_mission_still_clusters():
+    cfg = load_scenario(preset="paper-mission", overrides=[
+        "disturbance.wind_accel=[0.05, 0.0]", "disturbance.wind_drift=[0.02, 0.0]",
+        "disturbance.accel_noise_std=0.05", "disturbance.position_noise_std=0.01"])
+    run = run_scenario(cfg)
+    r = np.linalg.norm(run.result.x[0, -1, :, :2], axis=-1)
+    assert r.max() < cfg.metrics.cluster_radius + 2
+    assert run.result.events["violation_samples"][0] == 0
+
+
+def test_sliding_switch_rule():
+    cfg = load_scenario(preset="paper-mission", overrides=['mission.switch="either"'])
+    run = run_scenario(cfg)
+    assert np.isfinite(run.switch_time[0])
+
+
+def test_spaced_uniform_respects_spacing_and_errors():
+    rng = np.random.default_rng(0)
+    p = spaced_uniform(rng, 50, np.zeros(2), 60.0, 3.0)
+    assert metrics.min_pairwise_distance(p) >= 3.0
+    from uavswarm.config import ConfigError
+
+    with pytest.raises(ConfigError, match="min_spacing"):
+        spaced_uniform(rng, 100, np.zeros(2), 5.0, 3.0)
