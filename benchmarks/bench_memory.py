@@ -1,5 +1,6 @@
-"""Benchmark 3: peak resident memory of a short clustering-stage run at N = 1e5 (paper density)
-with decimated recording, through ``uavswarm.mission.run_scenario``, in a fresh subprocess."""
+"""Benchmark 3: peak resident memory (``VmHWM``) of a short clustering-stage run at N = 1e5
+(paper density) with decimated recording, through ``uavswarm.mission.run_scenario``, in a fresh
+subprocess."""
 
 from __future__ import annotations
 
@@ -11,12 +12,18 @@ from typing import Any
 from benchmarks.common import print_table
 
 CHILD = r"""
-import json, resource, sys, time
+import json, sys, time
+
+def hwm_mb():  # peak RSS of this process image (VmHWM; ru_maxrss survives exec on Linux)
+    for line in open("/proc/self/status"):
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1]) / 1024
+
 import numpy as np
 from uavswarm.config import load_scenario
 from uavswarm.mission import run_scenario
 n, steps = int(sys.argv[1]), int(sys.argv[2])
-rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+rss0 = hwm_mb()
 side = 2.5 * n ** 0.5
 cfg = load_scenario(preset="paper-cluster", overrides=[
     f"n_agents={n}", f"initial.side={side}", "initial.min_spacing=1.0",
@@ -24,11 +31,11 @@ cfg = load_scenario(preset="paper-cluster", overrides=[
 t0 = time.perf_counter()
 run = run_scenario(cfg)
 dt = time.perf_counter() - t0
-rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+rss = hwm_mb()
 res = run.result
 rec = res.x.nbytes + sum(v.nbytes for v in res.signals.values())
 print(json.dumps({"n": n, "steps": cfg.n_steps, "record_every": 10, "run_s": dt,
-                  "rss_after_imports_mb": rss0 / 1024, "peak_rss_mb": rss / 1024,
+                  "rss_after_imports_mb": rss0, "peak_rss_mb": rss,
                   "recorded_mb": rec / 2**20, "recorded_samples": int(res.t.size),
                   "min_distance": float(res.min_distance.min())}))
 """
@@ -45,7 +52,7 @@ def run(quick: bool = False) -> dict[str, Any]:
     rows = [[out["n"], out["steps"], out["record_every"], out["recorded_samples"],
              out["recorded_mb"], out["rss_after_imports_mb"], out["peak_rss_mb"],
              out["run_s"]]]
-    print_table("Benchmark 3: peak memory of a clustering-stage run (subprocess ru_maxrss)",
+    print_table("Benchmark 3: peak memory of a clustering-stage run (subprocess, VmHWM)",
                 cols, rows)
     out.update({"columns": cols, "table": rows, "under_1GB": out["peak_rss_mb"] < 1024})
     return out
