@@ -129,3 +129,31 @@ def test_unicycle_plant_positions_and_velocities():
     u = np.array([[[2.0, 0.0]]])
     np.testing.assert_allclose(plant.positions(x), [[[1.0, 2.0]]])
     np.testing.assert_allclose(plant.velocities(x, u), [[[0.0, 2.0]]], atol=1e-12)
+
+
+def test_compiled_unicycle_substeps_match_numpy():
+    rng = np.random.default_rng(5)
+    x = rng.normal(size=(3, 2000, 3))
+    u = rng.normal(size=(3, 2000, 2))
+    d = 0.1 * rng.normal(size=(3, 2000, 2))
+    ref = x.copy()
+    for _ in range(4):
+        ref = rk4_step(unicycle_rhs, ref, u, d, 0.0125)
+    np.testing.assert_allclose(Unicycle().substeps(x, u, d, 0.0125, 4), ref, rtol=1e-12,
+                               atol=1e-12)
+
+
+def test_fused_cluster_step_matches_numpy():
+    from uavswarm.control.cluster import ClusterController
+
+    rng = np.random.default_rng(6)
+    p = rng.uniform(-30, 30, (2, 300, 2))
+    theta = rng.uniform(-np.pi, np.pi, (2, 300))
+    small = ClusterController(PairField(segmented(), backend="allpairs"), np.zeros(2))
+    large = ClusterController(PairField(segmented(), backend="celllist"), np.zeros(2))
+    s_small, s_large = small.init(p, theta), large.init(p, theta)
+    for _ in range(3):
+        u1, s_small, sig1 = small.step(s_small, 0.0, p, theta)
+        u2, s_large, sig2 = large.step(s_large, 0.0, p, theta)
+        np.testing.assert_allclose(u1, u2, rtol=1e-9, atol=1e-12)
+        theta = theta + 0.05 * u1[..., 1]

@@ -149,8 +149,11 @@ def simulate(plant: Any, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: float
         if np.any(noise_std > 0):
             noise = np.stack([r.standard_normal((n, n_d)) for r in rngs])
             d = d + noise_std * noise
-        for _ in range(n_sub):
-            x = rk4_step(plant.rhs, x, u, d, h)
+        if hasattr(plant, "substeps"):
+            x = plant.substeps(x, u, d, h, n_sub)
+        else:
+            for _ in range(n_sub):
+                x = rk4_step(plant.rhs, x, u, d, h)
         if not np.all(np.isfinite(x)):
             bad_b, bad_i = np.nonzero(~np.all(np.isfinite(x), axis=-1))
             raise SimulationError(

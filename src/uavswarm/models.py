@@ -107,6 +107,20 @@ class Unicycle:
     def headings(self, x: Array) -> Array:
         return x[..., 2]
 
+    def substeps(self, x: Array, u: Array, d: Array, h: float, n_sub: int) -> Array:
+        """``n_sub`` RK4 steps with ``u``, ``d`` held; compiled (:func:`kernels.unicycle_rk4`,
+        the same stages as :func:`rk4_step`) for large swarms, NumPy otherwise."""
+        if x.shape[0] * x.shape[1] < 4096:
+            for _ in range(n_sub):
+                x = rk4_step(self.rhs, x, u, d, h)
+            return x
+        from uavswarm import kernels
+
+        out = np.empty_like(x)
+        kernels.unicycle_rk4(np.ascontiguousarray(x), np.ascontiguousarray(u, dtype=float),
+                             np.ascontiguousarray(d, dtype=float), h, n_sub, out)
+        return out
+
 
 def rk4_step(rhs, x: Array, u, d: Array, h: float) -> Array:
     """One classical Runge-Kutta step of ``ẋ = rhs(x, u, d)`` with ``u``, ``d`` held."""

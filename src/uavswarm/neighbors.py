@@ -106,6 +106,12 @@ class PairField:
     def d0(self) -> float:
         return self.schedule.d0
 
+    def is_large(self, p: Array) -> bool:
+        """True where the swarm ``p`` runs on the compiled (cell-list) path; the controllers
+        then use their fused kernels too."""
+        batch = int(np.prod(p.shape[:-2])) if p.ndim > 2 else 1
+        return choose_backend(p.shape[-2], self.backend, batch) == "celllist"
+
     def repulsion(self, p: Array) -> Array:
         """``Σ_j η(d_ij) f(d_ij) n_ij`` for every UAV, ``(B, N, dim)``."""
         return self._backend(p.shape).repulsion(p, self.schedule)

@@ -112,6 +112,8 @@ class ClusterController:
         if self.form == "G":
             return self._step_g(state, p, theta)
         force = self._force(p)
+        if self.form == "P" and self.theta_rate == "previous" and self.field.is_large(p):
+            return self._step_p_fused(state, force, theta)
         fnorm = np.linalg.norm(force, axis=-1)
         active = fnorm >= self.force_deadband
         theta_r = np.arctan2(force[..., 1], force[..., 0])
@@ -126,6 +128,23 @@ class ClusterController:
         th_dot = np.where(active, th_dot, 0.0)
         omega = np.where(active, angle_law(alpha_r, th_dot, self.k_omega), 0.0)
         v, omega = clip_unicycle(v, omega, self.v_max, self.omega_max, self.v_nonneg)
+        new = {"theta_r": theta_r, "valid": active, "v": v}
+        signals = {"force": force, "alpha_r": alpha_r, "v_cmd": v, "omega_cmd": omega}
+        return np.stack([v, omega], axis=-1), new, signals
+
+    def _step_p_fused(self, state: dict[str, Array], force: Array, theta: Array
+                      ) -> tuple[Array, dict[str, Array], dict[str, Any]]:
+        """The form-P step above as one compiled kernel (:func:`kernels.cluster_step_p`): same
+        equations, used on the large-swarm path (tested equal to the NumPy code)."""
+        from uavswarm import kernels
+
+        shape = theta.shape
+        v, omega, theta_r, alpha_r = (np.empty(shape) for _ in range(4))
+        active = np.empty(shape, dtype=bool)
+        kernels.cluster_step_p(np.ascontiguousarray(force), np.ascontiguousarray(theta),
+                               state["theta_r"], state["valid"], self.k, self.k_omega,
+                               self.v_max, self.omega_max, self.v_nonneg, self.force_deadband,
+                               self.Tc, v, omega, theta_r, alpha_r, active)
         new = {"theta_r": theta_r, "valid": active, "v": v}
         signals = {"force": force, "alpha_r": alpha_r, "v_cmd": v, "omega_cmd": omega}
         return np.stack([v, omega], axis=-1), new, signals
