@@ -153,7 +153,7 @@ def test_fused_cluster_step_matches_numpy():
     large = ClusterController(PairField(segmented(), backend="celllist"), np.zeros(2))
     s_small, s_large = small.init(p, theta), large.init(p, theta)
     for _ in range(3):
-        u1, s_small, sig1 = small.step(s_small, 0.0, p, theta)
-        u2, s_large, sig2 = large.step(s_large, 0.0, p, theta)
+        u1, s_small, _ = small.step(s_small, 0.0, p, theta)
+        u2, s_large, _ = large.step(s_large, 0.0, p, theta)
         np.testing.assert_allclose(u1, u2, rtol=1e-9, atol=1e-12)
         theta = theta + 0.05 * u1[..., 1]
