@@ -107,7 +107,7 @@ def run(
 ) -> None:
     """Run a scenario; write trajectory, metrics.json, config.toml and plots into --out."""
     from uavswarm.engine import SimulationError
-    from uavswarm.io import to_dataset, write_dataset
+    from uavswarm.io import full_record, to_dataset, write_dataset
     from uavswarm.mission import run_scenario
     from uavswarm.summary import summarize
 
@@ -119,6 +119,9 @@ def run(
         fail(str(e))
     out = prepare_out(out)
     seed_list = [cfg.seed + i for i in range(seeds)]
+    want_traj = trajectory if trajectory is not None else len(seed_list) <= 16
+    stream = want_traj and cfg.streams(len(seed_list))
+    staging = Path(tempfile.mkdtemp(prefix=".partial-run.", dir=out))
     total = cfg.n_steps + 1
     every = max(1, total // 200)
     try:
@@ -134,14 +137,19 @@ def run(
                 if k % every == 0 or k == total - 1:
                     bar.update(task, completed=k + 1)
 
-            result = run_scenario(cfg, seed_list, progress=progress)
+            result = run_scenario(cfg, seed_list, progress=progress,
+                                  stream_to=staging / ".record.zarr" if stream else None)
     except SimulationError as e:
+        shutil.rmtree(staging, ignore_errors=True)
         fail(f"simulation stopped: {e}; nothing was written", code=1)
     except ConfigError as e:
+        shutil.rmtree(staging, ignore_errors=True)
         fail(str(e))
-    per_seed = summarize(result)
-    staging = Path(tempfile.mkdtemp(prefix=".partial-run.", dir=out))
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
     try:
+        per_seed = summarize(result)
         if len(seed_list) == 1:
             body: dict[str, Any] = {"scenario": cfg.name, "stage": cfg.stage, **per_seed[0]}
         else:
@@ -149,16 +157,16 @@ def run(
                     **_aggregate(per_seed), "per_seed": per_seed}
         (staging / "metrics.json").write_text(json.dumps(_json_safe(body), indent=2) + "\n")
         (staging / "config.toml").write_text(tomli_w.dumps(_toml_safe(cfg)))
-        want_traj = trajectory if trajectory is not None else len(seed_list) <= 16
         want_plots = plots if plots is not None else cfg.output.plots
-        if want_traj or want_plots:
-            ds = to_dataset(result)
-            if want_traj:
-                write_dataset(ds, staging, cfg.output.format)
-            if want_plots:
-                from uavswarm.viz.plots import save_run_plots
+        if want_traj:
+            write_dataset(to_dataset(full_record(result)), staging,
+                          "zarr" if stream else cfg.output.format)
+            if stream:
+                shutil.rmtree(staging / ".record.zarr")
+        if want_plots:
+            from uavswarm.viz.plots import save_run_plots
 
-                save_run_plots(ds, staging)
+            save_run_plots(to_dataset(result), staging)
         written = publish(staging, out)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)

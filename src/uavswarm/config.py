@@ -213,8 +213,15 @@ class MetricsConfig(Strict):
 
 
 class OutputConfig(Strict):
+    """What ``uavswarm run`` writes."""
+
     format: Literal["auto", "netcdf", "zarr"] = Field(
         "auto", description="trajectory format (auto: zarr above 50 M values)")
+    stream: Literal["auto", "on", "off"] = Field(
+        "auto", description="stream the record to Zarr during the run (auto: above 50 M "
+        "values); summary and plots then use every keep_every-th sample")
+    keep_every: int = Field(10, ge=1, description="recorded samples kept in memory when "
+                            "streaming: every n-th")
     plots: bool = Field(True, description="write plots")
 
 
@@ -272,6 +279,17 @@ class Scenario(Strict):
     @property
     def n_steps(self) -> int:
         return round(self.time.duration / self.time.Tc)
+
+    def record_values(self, n_seeds: int = 1) -> int:
+        """Rough number of values a full record holds (state + signals per UAV and sample)."""
+        samples = self.n_steps // self.time.record_every + 2
+        return n_seeds * self.n_agents * samples * (4 * self.dim + 8)
+
+    def streams(self, n_seeds: int = 1) -> bool:
+        """Whether ``uavswarm run`` streams this scenario's record to disk."""
+        if self.output.stream != "auto":
+            return self.output.stream == "on"
+        return self.record_values(n_seeds) > 50_000_000
 
 
 # ------------------------------------------------------------------------------ presets

@@ -12,6 +12,7 @@ Events: the minimum pairwise distance is checked at every control sample and a v
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Protocol
@@ -67,6 +68,79 @@ class Disturbance:
     position_noise_std: float = 0.0
 
 
+class MemoryRecorder:
+    """Keeps every recorded sample in memory (the default)."""
+
+    def __init__(self) -> None:
+        self.t: list[float] = []
+        self.x: list[Array] = []
+        self.sig: dict[str, list[Array]] = {}
+
+    def append(self, t: float, x: Array, sig: dict[str, Array]) -> None:
+        self.t.append(t)
+        self.x.append(np.array(x, copy=True))
+        for key, val in sig.items():
+            self.sig.setdefault(key, []).append(np.array(val, copy=True))
+
+    def close(self) -> tuple[Array, Array, dict[str, Array]]:
+        """The record as ``(t (T,), x (B, T, ...), signals {name: (B, T, ...)})``."""
+        return (np.asarray(self.t), np.stack(self.x, axis=1),
+                {k: np.stack(v, axis=1) for k, v in self.sig.items()})
+
+
+class StreamRecorder:
+    """Streams every recorded sample to a Zarr group on disk (``t``, ``x`` and one array per
+    signal, layout ``(B, T, ...)``, appended every ``flush_every`` samples) and keeps only every
+    ``keep_every``-th sample (and the last) in memory, for the summary metrics and plots.
+    Memory is then O(B·N) per kept sample however long the run."""
+
+    def __init__(self, path: str | os.PathLike, keep_every: int = 10, flush_every: int = 64
+                 ) -> None:
+        import zarr
+
+        self.path = str(path)
+        self.group = zarr.open_group(self.path, mode="w")
+        self.keep_every = keep_every
+        self.flush_every = flush_every
+        self.kept = MemoryRecorder()
+        self.buffer = MemoryRecorder()
+        self.n = 0
+        self.last: tuple[float, Array, dict[str, Array]] | None = None
+
+    def append(self, t: float, x: Array, sig: dict[str, Array]) -> None:
+        self.buffer.append(t, x, sig)
+        if self.n % self.keep_every == 0:
+            self.kept.append(t, x, sig)
+            self.last = None
+        else:
+            self.last = (t, np.array(x, copy=True), {k: np.array(v, copy=True)
+                                                     for k, v in sig.items()})
+        self.n += 1
+        if len(self.buffer.t) >= self.flush_every:
+            self._flush()
+
+    def _flush(self) -> None:
+        if not self.buffer.t:
+            return
+        t, x, sig = self.buffer.close()
+        for name, arr, axis in (("t", t, 0), ("x", x, 1), *((f"signal_{k}", v, 1)
+                                                         for k, v in sig.items())):
+            if name not in self.group:
+                chunks = list(arr.shape)
+                chunks[axis] = self.flush_every
+                self.group.create_array(name, shape=tuple(0 if i == axis else s for i, s in
+                                                          enumerate(arr.shape)),
+                                        chunks=tuple(chunks), dtype=arr.dtype)
+            self.group[name].append(arr, axis=axis)
+        self.buffer = MemoryRecorder()
+
+    def close(self) -> tuple[Array, Array, dict[str, Array]]:
+        self._flush()
+        if self.last is not None:
+            self.kept.append(*self.last)
+        return self.kept.close()
+
+
 @dataclass
 class SimResult:
     """Recorded samples; arrays are ``(B, T, ...)`` with ``T`` recorded control samples.
@@ -78,6 +152,7 @@ class SimResult:
     min_distance: Array  # (B, n_samples) at every control sample
     t_samples: Array  # times of min_distance
     events: dict[str, Any] = field(default_factory=dict)
+    stream: str | None = None  # Zarr group holding the full-resolution record, if streamed
 
 
 def apply_gust(plant: Any, x: Array, g: Gust, dim: int) -> Array:
@@ -96,9 +171,10 @@ def simulate(plant: Any, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: float
              n_steps: int, rngs: list[np.random.Generator], disturbance: Disturbance,
              min_distance: Callable[[Array], Array], d_s: float, record_every: int = 1,
              pre_sample: Callable[[int, float, Array, dict], tuple[Array, dict]] | None = None,
-             progress: Callable[[int], None] | None = None) -> SimResult:
+             progress: Callable[[int], None] | None = None,
+             recorder: MemoryRecorder | StreamRecorder | None = None) -> SimResult:
     """Run ``n_steps`` control periods from ``x0`` (``(B, N, n_x)``) and record every
-    ``record_every``-th sample plus the last one.
+    ``record_every``-th sample plus the last one (into ``recorder``; default: in memory).
 
     ``pre_sample(k, t, x, ctrl_state) -> (x, ctrl_state)`` runs before each sample (stage
     switches and hand-offs).  Raises :class:`SimulationError` on a non-finite state.
@@ -112,9 +188,7 @@ def simulate(plant: Any, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: float
     noise_std = np.broadcast_to(np.asarray(disturbance.input_noise_std, float), (n_d,))
     gusts = sorted(disturbance.gusts, key=lambda g: g.t)
     gi = 0
-    rec_t: list[float] = []
-    rec_x: list[Array] = []
-    rec_sig: dict[str, list[Array]] = {}
+    recorder = MemoryRecorder() if recorder is None else recorder
     dmin = np.empty((b, n_steps + 1))
     viol = np.zeros(b, dtype=int)
     first_viol = np.full(b, np.nan)
@@ -137,10 +211,7 @@ def simulate(plant: Any, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: float
         viol += bad
         first_viol = np.where(bad & np.isnan(first_viol), t, first_viol)
         if k % record_every == 0 or k == n_steps:
-            rec_t.append(t)
-            rec_x.append(x.copy())
-            for key, val in sig.items():
-                rec_sig.setdefault(key, []).append(np.asarray(val).copy())
+            recorder.append(t, x, sig)
         if progress is not None:
             progress(k)
         if k == n_steps:
@@ -160,11 +231,13 @@ def simulate(plant: Any, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: float
                 f"non-finite state at t = {t + Tc:.3f} s (batch member(s) "
                 f"{sorted(set(bad_b.tolist()))[:5]}, UAV(s) {sorted(set(bad_i.tolist()))[:5]}): "
                 "the closed loop diverged; lower the gains or Tc, or raise n_sub")
+    rec_t, rec_x, rec_sig = recorder.close()
     return SimResult(
-        t=np.asarray(rec_t),
-        x=np.stack(rec_x, axis=1),
-        signals={k: np.stack(v, axis=1) for k, v in rec_sig.items()},
+        t=rec_t,
+        x=rec_x,
+        signals=rec_sig,
         min_distance=dmin,
         t_samples=np.arange(n_steps + 1) * Tc,
         events={"violation_samples": viol, "first_violation_time": first_viol},
+        stream=recorder.path if isinstance(recorder, StreamRecorder) else None,
     )

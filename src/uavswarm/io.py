@@ -13,6 +13,7 @@ import os
 import shutil
 import subprocess
 import tempfile
+import warnings
 from datetime import UTC, datetime
 from functools import lru_cache
 from pathlib import Path
@@ -62,8 +63,27 @@ def git_revision() -> str:
         return "unknown"
 
 
+def full_record(run: Run) -> Run:
+    """``run`` with its full-resolution record read lazily (dask) from the Zarr group it was
+    streamed to; ``run`` itself when it was not streamed."""
+    if run.result.stream is None:
+        return run
+    import dataclasses
+
+    import dask.array as da
+    import zarr
+
+    g = zarr.open_group(run.result.stream, mode="r")
+    signals = {name[len("signal_"):]: da.from_zarr(g[name]) for name in g.array_keys()
+               if name.startswith("signal_")}
+    res = dataclasses.replace(run.result, t=np.asarray(g["t"][:]), x=da.from_zarr(g["x"]),
+                              signals=signals)
+    return dataclasses.replace(run, result=res)
+
+
 def to_dataset(run: Run) -> xr.Dataset:
-    """The recorded trajectory of ``run`` as a labelled Dataset."""
+    """The recorded trajectory of ``run`` as a labelled Dataset (lazy, dask-backed, when the
+    run streamed its record to disk and ``run`` comes from :func:`full_record`)."""
     cfg, res = run.cfg, run.result
     dim = cfg.dim
     axes = ["x", "y", "z"][:dim]
@@ -154,8 +174,13 @@ def write_dataset(ds: xr.Dataset, directory: Path, fmt: str = "auto") -> Path:
         return final
     final = directory / "trajectory.zarr"
     tmp_dir = Path(tempfile.mkdtemp(prefix=".trajectory.", suffix=".zarr.partial", dir=directory))
+    if any(v.chunks is not None for v in ds.variables.values()):
+        # dask-backed (a streamed run): uniform chunks along time, written chunk by chunk
+        ds = ds.chunk({d: (256 if d == "time" else -1) for d in ds.dims})
     try:
-        ds.to_zarr(tmp_dir / "store.zarr", mode="w")
+        with warnings.catch_warnings():  # zarr v3: fixed-width strings, consolidated metadata
+            warnings.simplefilter("ignore", UserWarning)
+            ds.to_zarr(tmp_dir / "store.zarr", mode="w")
         if final.exists():
             shutil.rmtree(final)
         os.replace(tmp_dir / "store.zarr", final)
@@ -191,5 +216,7 @@ def open_trajectory(path: str | Path) -> xr.Dataset:
     if not p.exists():
         raise FileNotFoundError(f"{path}: no such file")
     if p.name.endswith(".zarr"):
-        return xr.open_zarr(p)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            return xr.open_zarr(p)
     return xr.open_dataset(p, engine="h5netcdf")

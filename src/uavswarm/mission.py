@@ -10,6 +10,7 @@ stage selects which model moves it.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -20,7 +21,7 @@ from uavswarm.control.apf import ApfController
 from uavswarm.control.baselines import baselines
 from uavswarm.control.cluster import ClusterController, heading_vector
 from uavswarm.control.cruise import CruiseController
-from uavswarm.engine import Disturbance, Gust, SimResult, simulate
+from uavswarm.engine import Disturbance, Gust, SimResult, StreamRecorder, simulate
 from uavswarm.fields import PiecewiseAffine, make_schedule
 from uavswarm.models import DoubleIntegrator, Unicycle, double_integrator_rhs, unicycle_rhs
 from uavswarm.neighbors import PairField
@@ -179,8 +180,12 @@ CLUSTER_SIGNALS_SCALAR = ("alpha_r", "v_cmd", "omega_cmd")
 
 
 def run_scenario(cfg: Scenario, seeds: list[int] | None = None,
-                 progress: Any = None) -> Run:
-    """Simulate ``cfg`` for each seed (one batch; default ``[cfg.seed]``)."""
+                 progress: Any = None, stream_to: str | Path | None = None) -> Run:
+    """Simulate ``cfg`` for each seed (one batch; default ``[cfg.seed]``).
+
+    With ``stream_to``, the full record streams to a Zarr group there while only every
+    ``output.keep_every``-th recorded sample stays in memory (``run.result``, used for the
+    summary metrics and plots)."""
     seeds = [cfg.seed] if seeds is None else list(seeds)
     streams = [seed_streams(s) for s in seeds]
     ics = [initial_conditions(cfg, init) for init, _ in streams]
@@ -192,7 +197,9 @@ def run_scenario(cfg: Scenario, seeds: list[int] | None = None,
     b = len(seeds)
     common = dict(Tc=cfg.time.Tc, n_sub=cfg.time.n_sub, n_steps=cfg.n_steps, rngs=rngs,
                   disturbance=disturbance_of(cfg, cfg.stage), min_distance=field.min_distance,
-                  d_s=cfg.field.d_s, record_every=cfg.time.record_every, progress=progress)
+                  d_s=cfg.field.d_s, record_every=cfg.time.record_every, progress=progress,
+                  recorder=None if stream_to is None else
+                  StreamRecorder(stream_to, keep_every=cfg.output.keep_every))
     switch_time = np.full(b, np.nan)
     if cfg.stage in ("cruise", "apf", "baseline"):
         plant = DoubleIntegrator(cfg.dim)

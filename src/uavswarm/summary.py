@@ -3,9 +3,11 @@
 This is what ``metrics.json`` and the sweep tables hold.  Every entry is computed from the
 recorded trajectory by the array functions of :mod:`uavswarm.metrics`; windows (SPEC §7, *ours*):
 
-* cruise chattering: from the cruise reaching time (``max|s|`` stays below ``metrics.s_band``)
-  to the end of the cruise stage; if ``s`` never reaches the band, the last ``tail_fraction`` of
-  the cruise stage;
+* cruise chattering: the last ``tail_fraction`` of the post-reaching part of the cruise stage,
+  i.e. of ``[t_r, t_end]`` where ``t_r`` is the reaching time (``max|s|`` stays below
+  ``metrics.s_band`` from then on) -- late enough that ``sup|s|`` measures the residual band, not
+  the reaching threshold; if ``s`` never reaches the band, the last ``tail_fraction`` of the
+  cruise stage;
 * oscillation: the last ``tail_fraction`` of the final stage (the post-settling window);
 * connectivity and deviation energy: the proximity graph of radius 1.5 (connectivity) or 1.2
   (deviation energy, Olfati-Saber's ``r = 1.2 d``) times the final mean nearest-neighbour
@@ -142,7 +144,9 @@ def cruise_chattering(ctx: Context) -> dict[str, Array]:
     a = _masked(sig["a_cmd"], ctx.cruise)
     t_reach = M.reaching_time(s, ctx.t, mc.s_band)
     t_tail = _tail_start(ctx.t, ctx.cruise, mc.tail_fraction)
-    start = np.where(np.isfinite(t_reach), t_reach, t_tail)
+    t_end = np.array([ctx.t[np.flatnonzero(c)[-1]] if c.any() else np.nan for c in ctx.cruise])
+    post = t_end - mc.tail_fraction * (t_end - t_reach)
+    start = np.where(np.isfinite(t_reach), post, t_tail)
     out["cruise_reaching_time"] = t_reach
     out["cruise_window_start"] = start
     for b in range(ctx.p.shape[0]):
