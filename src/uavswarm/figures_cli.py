@@ -1,0 +1,59 @@
+"""``uavswarm figures``: regenerate every figure, table and claim verdict of docs/results.md.
+
+Also runnable alone: ``python -m uavswarm.figures_cli --out figs/``.
+"""
+
+from __future__ import annotations
+
+import shlex
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+
+def figures_cmd(
+    out: Annotated[Path, typer.Option("--out", help="output directory (figures, summary.json, "
+                                      "results.md, sweeps/)")],
+    quick: Annotated[bool, typer.Option("--quick", help="small profile (N = 10, 4 seeds, 2x2 "
+                                        "maps): a check of the pipeline, not evidence")] = False,
+    seeds: Annotated[int, typer.Option("--seeds", min=2, help="Monte-Carlo seeds per "
+                                       "comparison (full profile)")] = 30,
+    workers: Annotated[int | None, typer.Option("--workers", min=1, help="Dask local-cluster "
+                                                "worker processes (default 2)")] = None,
+    docs: Annotated[Path | None, typer.Option("--docs", help="also copy the figures to "
+                                              "DOCS/img/results and write DOCS/results.md")
+                    ] = None,
+) -> None:
+    """Run the paper-reproduction experiments (Figs. 4-5, Table 2, Proposition 1, cruise,
+    cluster, mission, Monte-Carlo and regime maps) and write OUT/summary.json."""
+    from rich.console import Console
+
+    from uavswarm.figures import run_all, write_docs
+
+    console = Console(stderr=True)
+    if out.exists() and not out.is_dir():
+        console.print(f"[red]error:[/] --out {str(out)!r} is a file; give a directory")
+        raise typer.Exit(2)
+    command = "uavswarm figures " + " ".join(shlex.quote(a) for a in sys.argv[1:]) \
+        if sys.argv[0].endswith("uavswarm") else "uavswarm figures " + shlex.join(
+            ["--out", str(out)] + (["--quick"] if quick else [])
+            + ([f"--seeds={seeds}"] if seeds != 30 else []))
+    s = run_all(out, profile="quick" if quick else "full", seeds=seeds, workers=workers,
+                console=console, command=command)
+    if docs is not None:
+        write_docs(out, docs)
+    for k, c in s["claims"].items():
+        console.print(f"claim {k}: [bold]{c['verdict']}[/]")
+    console.print(f"wrote {out / 'summary.json'} in {s['meta']['elapsed_s']} s")
+
+
+def main() -> None:
+    app = typer.Typer(add_completion=False, pretty_exceptions_enable=False)
+    app.command()(figures_cmd)
+    app()
+
+
+if __name__ == "__main__":
+    main()

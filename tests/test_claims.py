@@ -1,0 +1,162 @@
+"""The paper's four claims as seeded, paired statistical tests on small configurations.
+
+Each test runs a batch of seeds (one vectorised simulation per arm, same seeds in both arms)
+and checks the verdict of ``docs/results.md`` through an effect size and its 95 % interval
+(:func:`uavswarm.figures.paired`), so a regression that flips a verdict fails here.  The
+thresholds are the ones stated per test; the full-size evidence (30 seeds, N = 20) is
+``uavswarm figures --out figs/`` (``docs/results.md``).
+
+The smoke test of the figures pipeline (tiny profile, real Dask cluster) is ``slow``:
+``pytest -m slow tests/test_claims.py``.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from uavswarm.config import load_scenario
+from uavswarm.figures import (
+    Profile,
+    cruise_tail_metrics,
+    mean_ci,
+    paired,
+    reaching_comparison,
+    segment_tables,
+    sweep_toml,
+    verdicts,
+)
+from uavswarm.mission import run_scenario
+from uavswarm.summary import summarize
+
+SEEDS = list(range(8))
+
+
+def _cruise(law: str) -> dict[str, np.ndarray]:
+    cfg = load_scenario(preset="paper-cruise", overrides=[
+        "n_agents=6", "time.duration=20", f'cruise.law="{law}"'])
+    run = run_scenario(cfg, seeds=SEEDS)
+    out = cruise_tail_metrics(run, 10.0)
+    out["reach"] = np.array([d["cruise_reaching_time"] for d in summarize(run)])
+    return out
+
+
+def test_claim1_clrco_removes_residual_chattering_without_slowing_reaching() -> None:
+    """Claim 1 holds at the paper point (Tc = 0.05): paired over 8 seeds, the CL-RCO/exponential
+    ratio of the tail TV rate and of the quasi-sliding band are < 0.1 (upper 95 % bound; measured
+    ~0.028, the SPEC formula ratio (εT/(2-kT))^{1/(1-α)-1} = 0.026), and the CL-RCO reaching time
+    exceeds the exponential one by less than 0.25 s (upper bound)."""
+    e, c = _cruise("exponential"), _cruise("clrco")
+    tv = paired(e["tv_rate"], c["tv_rate"], "ratio")
+    band = paired(e["band"], c["band"], "ratio")
+    reach = paired(e["reach"], c["reach"])
+    assert tv["n"] == len(SEEDS) and tv["hi"] < 0.1, tv
+    assert band["hi"] < 0.1, band
+    assert reach["hi"] < 0.25, reach
+    # and the bands are the predicted 2-cycle amplitudes (same seeds: every seed)
+    assert np.allclose(np.median(e["band"]), 1.0 * 0.05 / (2 - 2 * 0.05), rtol=0.15)
+    assert np.allclose(np.median(c["band"]), (0.05 / 1.9) ** 2, rtol=0.15)
+
+
+def test_claim1_reaching_laws_closed_forms() -> None:
+    """Fig. 5 numbers: continuous reaching times match the closed forms, sampled bands the
+    2-cycle formulas."""
+    r = reaching_comparison(t_end=5.0, dt=2e-4)
+    for name in ("constant", "exponential", "power"):
+        lw = r["laws"][name]
+        assert lw["reaching_time_continuous"] == pytest.approx(
+            lw["reaching_time_closed_form"], rel=5e-3)
+    cl = r["laws"]["clrco"]  # the closed form is a bound for delta < 1
+    assert cl["reaching_time_continuous"] <= cl["reaching_time_closed_form"]
+    for name in ("exponential", "clrco", "power"):
+        lw = r["laws"][name]
+        assert lw["band_measured"] == pytest.approx(lw["band_formula"], rel=0.05)
+    assert r["laws"]["clrco"]["band_measured"] < 0.05 * r["laws"]["exponential"]["band_measured"]
+
+
+def test_claim2_outer_uavs_do_not_oscillate_more() -> None:
+    """Claim 2 (Prop. 1) does not hold under our reconstruction: every settled equilibrium is a
+    strict minimum (no unstable mode), and after a small seeded velocity kick the outer/inner
+    RMS-amplitude ratio (geometric mean over 8 paired seeds, N = 10) is not above 1.2 -- its
+    lower 95 % bound stays below the claim threshold."""
+    from uavswarm.experiments.prop1 import kick_experiment
+
+    ke = kick_experiment("fixed", SEEDS[:6], params={"n_agents": 8}, kick_std=0.005,
+                         duration=15.0, linear_check=False)
+    assert all(ke["equilibrium_is_minimum"])
+    r = paired(np.ones(6), ke["ratio"]["rms"], "ratio")
+    assert r["lo"] < 1.2, r
+    assert ke["safety_violations"] == 0
+
+
+def test_claim3_segmented_more_compact() -> None:
+    """Claim 3, compactness part: segmented/fixed ratio of the final C̄ over 8 paired seeds
+    (N = 10, 60 s) has a lower 95 % bound above 1.2 (measured ~1.31)."""
+    out = {}
+    for sch in ("fixed", "segmented"):
+        cfg = load_scenario(preset="paper-cluster", overrides=[
+            "n_agents=10", "time.duration=60", f'field.schedule="{sch}"',
+            "metrics.tail_fraction=0.25"])
+        out[sch] = summarize(run_scenario(cfg, seeds=SEEDS))
+    cbar = paired([d["final_C_bar"] for d in out["fixed"]],
+                  [d["final_C_bar"] for d in out["segmented"]], "ratio")
+    assert cbar["lo"] > 1.2, cbar
+    assert all(d["collision_samples"] == 0 for d in out["segmented"])
+
+
+def test_claim4_mission_collision_free_and_clustered() -> None:
+    """Claim 4 (small mission: N = 8, 60 s, 8 seeds): every seed switches stage, has no sample
+    below d_s and ends with every UAV inside the 10 m cluster radius."""
+    cfg = load_scenario(preset="paper-mission", overrides=["n_agents=8", "time.duration=60"])
+    sm = summarize(run_scenario(cfg, seeds=SEEDS))
+    assert all(np.isfinite(d["switch_time"]) for d in sm)
+    assert all(d["collision_samples"] == 0 for d in sm)
+    assert mean_ci([d["min_distance"] for d in sm])["lo"] > 0.3
+    assert all(d["final_max_radius"] <= cfg.metrics.cluster_radius for d in sm)
+
+
+def test_paired_statistics() -> None:
+    a = np.array([1.0, 2.0, 4.0, 8.0])
+    r = paired(a, 2 * a, "ratio")
+    assert r["mean"] == pytest.approx(2.0) and r["lo"] == pytest.approx(2.0)
+    d = paired(a, a + np.array([1.0, 1.2, 0.8, 1.0]))
+    assert d["lo"] < 1.0 < d["hi"] and d["mean"] == pytest.approx(1.0)
+    assert np.isnan(mean_ci([1.0])["lo"])
+
+
+def test_table2_and_sweep_text() -> None:
+    t = segment_tables()
+    assert [round(r["eta"], 4) for r in t["rules"]["A"]][1:] == [
+        0.1608, 0.3007, 0.4406, 0.5804, 0.7203, 0.8601, 1.0]
+    assert t["presets"]["paper-mission"] == {"schedule": "segmented", "rule": "A",
+                                            "n_segments": 7, "stage": "mission"}
+    from uavswarm.sweep import parse_sweep
+
+    sw = parse_sweep(sweep_toml("x", "paper-cruise", ["time.duration=5"],
+                                {"cruise.law_params": [{"eps": 0.5}, {"eps": 1.0}],
+                                 "cruise.law": ["exponential", "clrco"]}, 2), "x", ".")
+    assert len(sw.cases) == 8
+
+
+@pytest.mark.slow
+def test_figures_tiny_smoke(tmp_path) -> None:
+    """The whole pipeline on the tiny profile (~25-40 s on 2 shared cores)."""
+    from uavswarm.figures import run_all
+
+    s = run_all(tmp_path, profile="tiny", workers=1, progress=False)
+    saved = json.loads((tmp_path / "summary.json").read_text())
+    assert set(saved["claims"]) == {"1", "2", "3", "4"}
+    for name in saved["meta"]["figures"].values():
+        assert (tmp_path / name).stat().st_size > 1000
+    assert (tmp_path / "results.md").read_text().startswith("# ")
+    assert s["claims"]["1"]["verdict"]
+    assert verdicts(saved)["4"]["verdict"] == saved["claims"]["4"]["verdict"]
+
+
+def test_profiles() -> None:
+    assert Profile.make("full", seeds=40).seeds == 40
+    assert Profile.make("quick").seeds < 10
+    with pytest.raises(ValueError):
+        Profile.make("nope")
