@@ -193,7 +193,8 @@ def test_auto_backend_choice() -> None:
     assert choose_backend(AUTO_CELLLIST_N + 1) == "celllist"
     assert choose_backend(10, "celllist") == "celllist"
     assert choose_backend(20, batch=1) == "allpairs"
-    assert choose_backend(20, batch=1000) == "celllist"
+    assert choose_backend(20, batch=1000) == "compiled_allpairs"
+    assert choose_backend(200, batch=1000) == "celllist"
     field = PairField(make_schedule("segmented"))
     p = np.random.default_rng(2).uniform(0, 300, (1, AUTO_CELLLIST_N + 50, 2))
     np.testing.assert_allclose(field.repulsion(p), ALL.repulsion(p, field.schedule), atol=1e-10)
@@ -241,3 +242,26 @@ def test_fused_unicycle_rk4_matches_models() -> None:
     got = np.empty_like(x)
     kernels.unicycle_rk4(x, vw, dist, 0.0125, 4, got)
     np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-13)
+
+
+@SETTINGS
+@given(cases(max_n=120))
+def test_compiled_allpairs_identical(case) -> None:
+    """The compiled all-pairs backend (batches of small swarms): the same repulsion, repelling
+    sets and minimum distance as NumPy ``allpairs``."""
+    p, sch = case
+    comp = backends["compiled_allpairs"]
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        want = ALL.repulsion(p, sch)
+        scale = _force_scale(p, sch)
+    got = comp.repulsion(p, sch)
+    np.testing.assert_array_equal(np.isnan(got), np.isnan(want))
+    ok = ~np.isnan(want)
+    bound = (1e-12 * np.broadcast_to(scale[..., None], want.shape) + 1e-300)[ok]
+    assert np.all(np.abs(got - want)[ok] <= bound)
+    c_want, m_want = ALL.neighbour_stats(p, sch.d0)
+    c_got, m_got = comp.neighbour_stats(p, sch.d0)
+    np.testing.assert_array_equal(c_got, c_want)
+    mag = np.max(np.abs(p)) if p.size else 1.0
+    np.testing.assert_allclose(m_got, m_want, rtol=0, atol=1e-12 * max(mag, 1.0))
+    np.testing.assert_array_equal(comp.min_distance(p), ALL.min_distance(p))

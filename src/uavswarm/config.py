@@ -52,7 +52,7 @@ class FieldConfig(Strict):
     n_segments: int = Field(7, ge=1, description="number of segments n in (d_s, d_0]")
     table: list[tuple[float, float]] | None = Field(
         None, description="user segment table [(d_k [m], η_k), ...], last d_k = d_0")
-    backend: Literal["auto", "allpairs", "celllist"] = Field(
+    backend: Literal["auto", "allpairs", "celllist", "compiled_allpairs"] = Field(
         "auto", description="neighbour search backend")
 
     @field_validator("schedule")

@@ -746,3 +746,102 @@ def unicycle_rk4(x, vw, dist, h, n_sub, out):
         out[b, i, 0] = px
         out[b, i, 1] = py
         out[b, i, 2] = th
+
+
+# ============================================================================== small swarms
+# Batches of many small swarms (Monte-Carlo: B = 1000 seeds x N = 20): a cell grid per member
+# costs more than it saves, so these kernels loop over all pairs of each member, in parallel
+# over members, with the arithmetic of the NumPy all-pairs backend.
+@njit(parallel=True, **_OPTS)
+def _repulsion_allpairs(p, edges, a, b, lut, inv_bw, d0, out):
+    bn, n, dim = p.shape
+    for m in prange(bn):
+        for i in range(n):
+            for c in range(dim):
+                out[m, i, c] = 0.0
+        for i in range(n):
+            for j in range(i + 1, n):
+                d2 = 0.0
+                for c in range(dim):
+                    dc = p[m, i, c] - p[m, j, c]
+                    d2 += dc * dc
+                d = math.sqrt(d2)
+                if d > d0:
+                    continue
+                w = _eta(d, edges, a, b, lut, inv_bw) * ((1.0 / d - 1.0 / d0) / (d * d)) / d
+                for c in range(dim):
+                    f = w * (p[m, i, c] - p[m, j, c])
+                    out[m, i, c] += f
+                    out[m, j, c] -= f
+
+
+@njit(parallel=True, **_OPTS)
+def _stats_allpairs(p, d0, count, total):
+    bn, n, dim = p.shape
+    for m in prange(bn):
+        for i in range(n):
+            count[m, i] = 0
+            for c in range(dim):
+                total[m, i, c] = 0.0
+        for i in range(n):
+            for j in range(i + 1, n):
+                d2 = 0.0
+                for c in range(dim):
+                    dc = p[m, i, c] - p[m, j, c]
+                    d2 += dc * dc
+                if math.sqrt(d2) <= d0:
+                    count[m, i] += 1
+                    count[m, j] += 1
+                    for c in range(dim):
+                        total[m, i, c] += p[m, j, c]
+                        total[m, j, c] += p[m, i, c]
+
+
+@njit(parallel=True, **_OPTS)
+def _min_allpairs(p, out):
+    bn, n, dim = p.shape
+    for m in prange(bn):
+        best = np.inf
+        bad = False
+        for i in range(n):
+            for j in range(i + 1, n):
+                d2 = 0.0
+                for c in range(dim):
+                    dc = p[m, i, c] - p[m, j, c]
+                    d2 += dc * dc
+                d = math.sqrt(d2)
+                if d != d:
+                    bad = True
+                elif d < best:
+                    best = d
+        out[m] = np.nan if bad else best
+
+
+def repulsion_allpairs(p: Array, edges: Array, a: Array, b: Array) -> Array:
+    """Net repulsion of every UAV, all pairs per batch member, compiled (same sums as the NumPy
+    ``allpairs`` backend up to rounding); for batches of small swarms."""
+    pb, _lead = _as_batch(p)
+    out = np.empty_like(pb)
+    lut, inv_bw = schedule_lut(edges)
+    _repulsion_allpairs(pb, np.asarray(edges, np.float64), np.asarray(a, np.float64),
+                        np.asarray(b, np.float64), lut, inv_bw, float(edges[-1]), out)
+    return out.reshape(p.shape)
+
+
+def neighbour_stats_allpairs(p: Array, d0: float) -> tuple[Array, Array]:
+    """``(|R_i|, c_i)`` by all pairs per member, compiled (``c_i = p_i`` if ``R_i`` is empty)."""
+    pb, lead = _as_batch(p)
+    bn, n, _dim = pb.shape
+    count = np.empty((bn, n), dtype=np.int64)
+    total = np.empty_like(pb)
+    _stats_allpairs(pb, float(d0), count, total)
+    centroid = np.where(count[..., None] > 0, total / np.maximum(count, 1)[..., None], pb)
+    return count.reshape((*lead, n)), centroid.reshape(p.shape)
+
+
+def min_distance_allpairs(p: Array) -> Array:
+    """Exact ``min_{i<j} d_ij`` per member by all pairs, compiled (``inf`` if ``N < 2``)."""
+    pb, lead = _as_batch(p)
+    out = np.empty(pb.shape[0])
+    _min_allpairs(pb, out)
+    return out.reshape(lead)

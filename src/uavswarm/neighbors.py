@@ -78,6 +78,28 @@ backends.register("celllist", Backend(_celllist_repulsion, _celllist_stats,
                                       _celllist_min_distance))
 
 
+def _compiled_allpairs_repulsion(p: Array, schedule: PiecewiseAffine) -> Array:
+    from uavswarm.kernels import repulsion_allpairs
+
+    return repulsion_allpairs(p, schedule.edges, schedule.a, schedule.b)
+
+
+def _compiled_allpairs_stats(p: Array, d0: float) -> tuple[Array, Array]:
+    from uavswarm.kernels import neighbour_stats_allpairs
+
+    return neighbour_stats_allpairs(p, d0)
+
+
+def _compiled_allpairs_min_distance(p: Array) -> Array:
+    from uavswarm.kernels import min_distance_allpairs
+
+    return min_distance_allpairs(p)
+
+
+backends.register("compiled_allpairs", Backend(
+    _compiled_allpairs_repulsion, _compiled_allpairs_stats, _compiled_allpairs_min_distance))
+
+
 def neighbour_pairs(p: Array, d0: float, backend: str = "celllist") -> Array:
     """Every ordered pair ``(b, i, j)``, ``i ≠ j``, with ``d_ij ≤ d_0`` (the repelling sets),
     ``(n_pairs, 3)`` int64 in lexicographic order; ``backend`` ``"allpairs"`` or ``"celllist"``."""
@@ -107,10 +129,10 @@ class PairField:
         return self.schedule.d0
 
     def is_large(self, p: Array) -> bool:
-        """True where the swarm ``p`` runs on the compiled (cell-list) path; the controllers
-        then use their fused kernels too."""
+        """True where the swarm ``p`` runs on a compiled backend; the controllers then use
+        their fused kernels too."""
         batch = int(np.prod(p.shape[:-2])) if p.ndim > 2 else 1
-        return choose_backend(p.shape[-2], self.backend, batch) == "celllist"
+        return choose_backend(p.shape[-2], self.backend, batch) in COMPILED
 
     def repulsion(self, p: Array) -> Array:
         """``Σ_j η(d_ij) f(d_ij) n_ij`` for every UAV, ``(B, N, dim)``."""
@@ -131,15 +153,23 @@ one swarm, d_0 = 14.3, 2-core machine): repulsion all-pairs / cell list = 0.12 /
 N = 20, 0.26 / 0.19 ms at N = 50, 0.73 / 0.23 ms at N = 100, 22 / 0.5 ms at N = 400."""
 
 AUTO_CELLLIST_WORK = 100_000
-"""...or when a batch holds more than this many pair slots ``B·N²`` (a 1000-seed batch of 20
-UAVs: one numba call over all members beats the ``(B, N, N, 2)`` NumPy arrays, measured 1.8×)."""
+"""At or below :data:`AUTO_CELLLIST_N` agents, a batch holding more than this many pair slots
+``B·N²`` (a 1000-seed batch of 20 UAVs) runs on ``compiled_allpairs``: one numba call over all
+members, all pairs of each, instead of ``(B, N, N, 2)`` NumPy arrays or a cell grid per member
+(benchmarks/bench_montecarlo.py)."""
+
+COMPILED = ("celllist", "compiled_allpairs")
 
 
 def choose_backend(n: int, backend: str = "auto", batch: int = 1) -> str:
     """The backend ``backend="auto"`` picks for ``batch`` swarms of ``n`` UAVs: ``celllist``
-    above :data:`AUTO_CELLLIST_N` UAVs or :data:`AUTO_CELLLIST_WORK` pair slots, else
-    ``allpairs``; any other name is returned as given."""
+    above :data:`AUTO_CELLLIST_N` UAVs, ``compiled_allpairs`` for batches of small swarms above
+    :data:`AUTO_CELLLIST_WORK` pair slots, else NumPy ``allpairs``; any other name is returned
+    as given."""
     if backend != "auto":
         return backend
-    big = n > AUTO_CELLLIST_N or (n > 1 and batch * n * n > AUTO_CELLLIST_WORK)
-    return "celllist" if big and "celllist" in backends else "allpairs"
+    if n > AUTO_CELLLIST_N:
+        return "celllist"
+    if n > 1 and batch * n * n > AUTO_CELLLIST_WORK:
+        return "compiled_allpairs"
+    return "allpairs"
