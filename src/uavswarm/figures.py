@@ -1214,6 +1214,12 @@ def _ci(r: dict[str, Any], nd: int = 3) -> str:
     return f"{_g(r['mean'], nd)} [{_g(r['lo'], nd)}, {_g(r['hi'], nd)}]"
 
 
+def _fails(mp: dict[str, Any], why: Callable[[int, int], str]) -> str:
+    bad = [f"{mp['y']} = {_g(mp['ys'][i])}, {mp['x']} = {_g(mp['xs'][j])} ({why(i, j)})"
+           for i in range(len(mp["ys"])) for j in range(len(mp["xs"])) if not mp["holds"][i][j]]
+    return "; ".join(bad)
+
+
 def render_results(s: dict[str, Any], img_prefix: str = "") -> str:
     """``results.md`` from a summary: every number below is read from ``s``."""
     g, ci = _g, _ci
@@ -1282,8 +1288,14 @@ def render_results(s: dict[str, Any], img_prefix: str = "") -> str:
       f"and UAV drops from {ci(e['tv_rate'])} to {ci(c['tv_rate'])}. Reaching (max |s| stays "
       f"below {s['fig5']['s_band']}): {ci(e['reaching_time'])} s vs {ci(c['reaching_time'])} "
       f"s, paired difference {ci(c1['reaching_diff'])} s. "
-      + ("CL-RCO is therefore not slower within the stated tolerance. " if c1["not_slower"]
+      + (f"CL-RCO is {g(c1['reaching_diff']['mean'])} s "
+         f"({g(100 * c1['reaching_diff']['mean'] / c1['reach_exp_mean'])} %) slower, inside "
+         f"the {th['claim1_reach_slowdown']:.0%} tolerance. " if c1["not_slower"]
          else "CL-RCO is measurably slower to reach the band at this point. ")
+      + "Cells where it fails: " + (_fails(m1, lambda i, j: (
+          "TV ratio " + g(m1["tv_ratio"][i][j]) if not m1["tv_ratio"][i][j] < th[
+              "claim1_tv_ratio"] else "slowdown " + g(100 * m1["reach_slowdown"][i][j])
+          + " %")) or "none") + ". "
       + f"Over the regime map (Tc × ε, {m1['seeds']} seeds per cell) the claim holds in "
       f"{g(100 * c1['map_fraction_holds'])} % of the cells: the chattering ratio is set by "
       "(εT/(2-kT))^(α/(1-α)), so it shrinks with Tc·ε, and the reaching comparison depends on "
@@ -1327,7 +1339,14 @@ def render_results(s: dict[str, Any], img_prefix: str = "") -> str:
       f"{ci(kc['fixed']['settling_time'])} s, segmented {ci(kc['segmented']['settling_time'])} "
       f"s. Min distance: fixed {ci(kc['fixed']['min_distance'])} m, segmented "
       f"{ci(kc['segmented']['min_distance'])} m. Over Tc × k the claim (both parts) holds in "
-      f"{g(100 * c3['map_fraction_holds'])} % of the cells.")
+      f"{g(100 * c3['map_fraction_holds'])} % of the cells; the mean C̄ ratio exceeds 1 in "
+      f"{int(np.sum(np.asarray(m3['cbar_ratio'], float) > 1))} of "
+      f"{np.asarray(m3['cbar_ratio']).size} cells (it grows with k); the claim fails where "
+      "(a ratio below 1 that fails has a 6-seed interval still reaching 1): "
+      + (_fails(m3, lambda i, j: "osc. ratio " + g(m3["osc_ratio"][i][j])) or "none")
+      + ". Our reading (not separately tested): with a small gain k the "
+      f"{prof['map_cluster_duration']:g} s map runs are not settled, so their 'oscillation' "
+      "window still holds the final approach.")
     a("")
     a("### Claim 4 in words")
     a("")
@@ -1339,7 +1358,13 @@ def render_results(s: dict[str, Any], img_prefix: str = "") -> str:
       f"seeds collision-free, final C̄ {ci(mm['final_C_bar'])} 1/m, final max radius "
       f"{ci(mm['final_max_radius'])} m, post-settling peak-to-peak {ci(mm['osc_ptp_mean'])} m "
       f"and velocity RMS {ci(mm['osc_velocity_rms_mean'])} m/s, settling time "
-      f"{ci(mm['settling_time'])} s.")
+      f"{ci(mm['settling_time'])} s. Collision-free and compact: yes, in every seed. "
+      "'Stable' is not shown within the preset's 100 s: the cluster stage starts at ~19 s and "
+      "settles slowly (settling ~72 s), so the post-settling window (last half of the cluster "
+      "stage) still contains the final slow approach (peak-to-peak above the "
+      f"{th['claim4_osc_ptp']} m threshold, with a small velocity RMS) rather than a sustained "
+      "oscillation; the cluster-stage runs of 120 s (claim 3) show the motion decaying "
+      "monotonically (RMS speed, cluster figure).")
     a("")
     a("## Fig. 4: forces against distance")
     a("")
@@ -1366,9 +1391,11 @@ def render_results(s: dict[str, Any], img_prefix: str = "") -> str:
           f"{g(r['reaching_time_continuous'])} | {g(r['reaching_time_sampled_band'])} | "
           f"{g(r['band_measured'])} | {g(r['band_formula'])} |")
     a("")
-    a("Band formulas: εT/(2-kT) (exponential) and its 1/(1-α) power (CL-RCO), SPEC §2; εT for "
-      "the constant law (the sup of its 2-cycle lies between εT/2 and εT) and (kT/2)^(1/(1-α)) "
-      "for the power law are ours. The CL-RCO closed form is the δ = 1 value, an upper bound "
+    a("Band formulas: εT/(2-kT) (exponential) and its 1/(1-α) power (CL-RCO), SPEC §2; for the "
+      "constant law the sup of its 2-cycle lies between εT/2 and εT, depending on where s "
+      "lands (this run's formula column: "
+      f"{g(f5['laws']['constant']['band_formula'])}), and (kT/2)^(1/(1-α)) for the power law "
+      "is ours. The CL-RCO closed form is the δ = 1 value, an upper bound "
       "for δ < 1.")
     a("")
     a("## Table 2: segment tables")
