@@ -313,15 +313,15 @@ def schema(markdown: Annotated[bool, typer.Option(help="print a Markdown table")
     console.print(tab)
 
 
-def _register_optional() -> None:
-    try:
-        from uavswarm.sweep_cli import sweep_app
-    except ImportError:
-        return
+def _register_subcommands() -> None:
+    from uavswarm.figures_cli import figures_cmd
+    from uavswarm.sweep_cli import sweep_app
+
     app.add_typer(sweep_app, name="sweep")
+    app.command("figures")(figures_cmd)
 
 
-_register_optional()
+_register_subcommands()
 
 
 def main() -> None:

@@ -411,9 +411,8 @@ def cruise_tail_metrics(run: Any, tail_start: float) -> dict[str, Array]:
     res = run.result
     t = res.t
     s, a = res.signals["s"], res.signals["a_cmd"]
-    n = s.shape[2]
     return {"band": M.quasi_sliding_band(s, t, tail_start),
-            "tv_rate": M.total_variation_rate(a, t, tail_start) / n,
+            "tv_rate": M.total_variation_rate(a, t, tail_start),  # already per UAV
             "zero_crossings": M.zero_crossing_rate(s, t, tail_start),
             "hf_power": M.hf_power(a, t, tail_start, run.cfg.metrics.hf_cutoff)[0]}
 
