@@ -74,8 +74,13 @@ def test_winners_skip_failing_methods_and_mark_ties() -> None:
                          "mean": mean, "ci95_lo": mean - 0.01, "ci95_hi": mean + 0.01,
                          "status": status})
     w = C.winners(pd.DataFrame(rows), "mission")
-    assert w["final_C_bar"] == ("tie", True)  # paper and Olfati-Saber equal, boids failed
-    assert w["settling_time"] == ("apf", False)
+    # paper and Olfati-Saber equal; boids has a better mean but fails: said so, not a winner
+    assert (w["final_C_bar"].method, w["final_C_bar"].better_failing) == ("tie", "boids")
+    assert (w["settling_time"].method, w["settling_time"].overlap) == ("apf", False)
+    assert w["settling_time"].better_failing == ""
+    only = C.winners(pd.DataFrame([r for r in rows if r["method"] in ("paper", "boids")]),
+                     "mission")["final_C_bar"]
+    assert only.method == "paper" and only.only and "only passing" in only.text()
 
 
 # ------------------------------------------------------------------------------ bad input

@@ -434,29 +434,58 @@ def cell(r: dict[str, Any]) -> str:
     return s
 
 
-def winners(table: Any, scenario: str) -> dict[str, tuple[str, bool] | None]:
+@dataclass(frozen=True)
+class Winner:
+    method: str  # a method key, or "tie"
+    overlap: bool  # its 95 % interval overlaps the runner-up's
+    only: bool = False  # the only passing method with a value
+    better_failing: str = ""  # a FAILing method with a better mean, if any
+
+    def text(self) -> str:
+        lab = METHODS[self.method].label if self.method in METHODS else self.method
+        notes = []
+        if self.only:
+            notes.append("only passing method")
+        elif self.overlap:
+            notes.append("CI overlaps runner-up")
+        if self.better_failing:
+            notes.append(f"{METHODS[self.better_failing].label} better but FAILs")
+        return lab + (f" ({'; '.join(notes)})" if notes else "")
+
+
+def winners(table: Any, scenario: str) -> dict[str, Winner | None]:
     """Per metric with a direction: the best mean among the methods that pass ``scenario``
-    (``None`` if none has a value), and whether its 95 % interval overlaps the runner-up's."""
-    out: dict[str, tuple[str, bool] | None] = {}
-    sub = table[(table["scenario"] == scenario) & (table["status"] == "PASS")]
+    (``None`` if none has a value; ``"tie"`` if the best two agree to 0.1 %), whether its 95 %
+    interval overlaps the runner-up's, and a failing method with a better mean, if any."""
+    out: dict[str, Winner | None] = {}
+    sc = table[(table["scenario"] == scenario)]
     for key, _, _, better in METRICS:
         if not better:
             continue
-        rows = sub[(sub["metric"] == key) & (sub["n"] > 0)]
-        if rows["method"].nunique() < 2:
+        allrows = sc[(sc["metric"] == key) & (sc["n"] > 0)].sort_values(
+            "mean", ascending=(better == "low"))
+        rows = allrows[allrows["status"] == "PASS"]
+        if rows.empty:
             out[key] = None
             continue
-        rows = rows.sort_values("mean", ascending=(better == "low"))
-        best, second = rows.iloc[0], rows.iloc[1]
+        best = rows.iloc[0]
+        bf = ""
+        if len(allrows) and allrows.iloc[0]["status"] != "PASS" and (
+                allrows.iloc[0]["mean"] != best["mean"]):
+            bf = str(allrows.iloc[0]["method"])
+        if len(rows) == 1:
+            out[key] = Winner(str(best["method"]), False, True, bf)
+            continue
+        second = rows.iloc[1]
         if abs(best["mean"] - second["mean"]) <= 1e-3 * max(abs(best["mean"]),
                                                               abs(second["mean"])):
-            out[key] = ("tie", True)
+            out[key] = Winner("tie", True, False, bf)
             continue
         lo_b, hi_b = sorted([best["ci95_lo"], best["ci95_hi"]])
         lo_s, hi_s = sorted([second["ci95_lo"], second["ci95_hi"]])
         overlap = bool(np.isfinite([lo_b, hi_b, lo_s, hi_s]).all()
                        and lo_b <= hi_s and lo_s <= hi_b)
-        out[key] = (str(best["method"]), overlap)
+        out[key] = Winner(str(best["method"]), overlap, False, bf)
     return out
 
 
@@ -487,9 +516,7 @@ def markdown(table: Any, sel: Selection) -> str:
                          + " | ".join(cell(rows.loc[m].to_dict()) for m in ms) + " |")
         lines.append("")
         w = winners(table, s)
-        best = [f"{k}: {METHODS[v[0]].label if v[0] in METHODS else v[0]}"
-                + (" (CI overlaps runner-up)" if v[1] else "")
-                for k, v in w.items() if v is not None]
+        best = [f"{k}: {v.text()}" for k, v in w.items() if v is not None]
         if best:
             lines += ["Best among passing methods: " + "; ".join(best) + ".", ""]
     return "\n".join(lines)
@@ -501,8 +528,7 @@ def winner_summary(table: Any, sel: Selection) -> list[str]:
     for s in sel.scenarios:
         for k, v in winners(table, s).items():
             if v is not None:
-                lab = METHODS[v[0]].label if v[0] in METHODS else v[0]
-                per.setdefault(k, []).append(f"{s}: {lab}{' (~)' if v[1] else ''}")
+                per.setdefault(k, []).append(f"{s}: {v.text()}")
     labels = {m[0]: m[1] for m in METRICS}
     return [f"- **{labels[k]}** — " + "; ".join(v) for k, v in per.items()]
 

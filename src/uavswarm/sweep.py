@@ -739,7 +739,7 @@ def sweep_table(out: str | Path, group_by: list[str] | None = None,
 def _local_cluster_kwargs(n: int) -> dict[str, Any]:
     import logging
 
-    return dict(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+    return dict(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
                 silence_logs=logging.ERROR)
 
 
