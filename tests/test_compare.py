@@ -39,13 +39,18 @@ def test_every_pair_resolves_to_its_config_and_the_sweep_round_trips() -> None:
     assert by_name["cluster_start/paper"]["stage"] == "cluster"
     apf = by_name["mission/apf"]
     assert apf["stage"] == "baseline" and apf["field"]["schedule"] == "fixed"
-    assert apf["baseline"]["params"] == {"a_max": C.A_MAX}
+    assert apf["baseline"]["params"] == {}  # the tuned defaults
+    assert by_name["mission/apf_amax5"]["baseline"]["params"] == {"a_max": C.A_MAX}
     assert by_name["cruise/smc_super_twisting"]["cruise"]["law"] == "super_twisting"
     assert by_name["mission_n50/boids"]["n_agents"] == 50
     assert by_name["mission_n50/boids"]["metrics"]["cluster_radius"] == pytest.approx(
         5 * math.sqrt(50))
     dist = by_name["disturbed/olfati_saber_2"]["disturbance"]
-    assert dist["gusts"][0]["dp"] == [3.0, 0.0] and dist["accel_noise_std"] > 0
+    assert dist["gusts"][0]["dv"] == [2.0, 0.0] and dist["accel_noise_std"] > 0
+    # the same gust on the unicycle plant (no velocity state) is a displacement
+    uni = by_name["disturbed/paper"]["disturbance"]
+    assert uni["gusts"][0]["dp"] == [1.0, 0.0] and uni["gusts"][0]["dv"] is None
+    assert uni["wind_drift"] == [0.1, 0.0] and uni["drift_noise_std"] > 0
     # the cruise-law methods run on the cruise scenario only, the others everywhere else
     assert {m for s, m in sel.pairs() if s == "cruise"} == {
         "smc_clrco", "smc_exponential", "smc_sat", "smc_super_twisting"}

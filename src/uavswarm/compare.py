@@ -14,7 +14,9 @@ What is compared (see ``docs/comparison.md`` for the reasoning):
   the clustering stage with segmented coefficients, velocity-law form P; on a start that is
   already near ``p_O`` only the clustering stage), plain APF with fixed ``η`` (Eq. 6 on the
   double integrator), Olfati-Saber (2006) Algorithms 1 and 2, Reynolds boids; all with the tuned
-  defaults of :mod:`uavswarm.control.baselines` and the same actuator limit ``a_max = 5 m/s²``;
+  defaults of :mod:`uavswarm.control.baselines` (APF and Olfati-Saber unsaturated, boids
+  ``|a| ≤ 5``), plus APF and Algorithm 2 with the vehicle's limit ``|a| ≤ 5 m/s²`` (the cruise
+  stage's ``a_max``) to show what that limit does to them;
 * cruise reaching laws of the desired-position SMC on the cruise stage alone: CL-RCO (the
   paper's) against the exponential law, the boundary-layer ``sat`` law and super-twisting.
 
@@ -66,6 +68,7 @@ class CompareScenario:
     description: str
     data: dict[str, Any]  # deep update of the base preset
     kind: str  # "travel" (far from p_O), "near" (start near p_O), "cruise" (cruise stage)
+    unicycle: dict[str, Any] | None = None  # replaces parts of data on the unicycle plant
 
     @property
     def n_agents(self) -> int:
@@ -73,6 +76,7 @@ class CompareScenario:
 
 
 _NO_DIST = {"wind_accel": [0.0, 0.0], "wind_drift": [0.0, 0.0]}
+GUST_AGENTS = [0, 1, 2, 3, 4]
 
 
 def _travel(n: int) -> dict[str, Any]:
@@ -94,16 +98,20 @@ SCENARIOS: dict[str, CompareScenario] = {s.key: s for s in [
          "metrics": {"cluster_radius": convergence_radius(20)}, "disturbance": _NO_DIST},
         "near"),
     CompareScenario(
-        "disturbed", "compact start (14 m square about p_O, at rest), 60 s, N = 20; wind and "
-        "noise throughout, position kick of 3 m on 5 UAVs at t = 30 s",
+        "disturbed", "compact start (14 m square about p_O, at rest), 60 s, N = 20; wind, "
+        "noise and a gust on 5 UAVs at t = 30 s (2 m/s impulse; 1 m kick on the unicycle)",
         {"initial": {"center": [0.0, 0.0], "side": 14.0, "speed": 0.0, "heading": "random"},
          "time": {"duration": 60.0},
          "metrics": {"cluster_radius": convergence_radius(20)},
          "disturbance": {"wind_accel": [0.05, 0.0], "wind_drift": [0.1, 0.0],
                          "accel_noise_std": 0.2, "drift_noise_std": 0.1,
                          "position_noise_std": 0.05,
-                         "gusts": [{"t": 30.0, "dp": [3.0, 0.0], "agents": [0, 1, 2, 3, 4]}]}},
-        "near"),
+                         "gusts": [{"t": 30.0, "dv": [2.0, 0.0], "agents": GUST_AGENTS}]}},
+        "near",
+        # the unicycle has no velocity state (its speed is commanded): the same gust acts on
+        # it as a displacement, about what 2 m/s does in the 0.5 s before the loop reacts
+        unicycle={"disturbance": {"gusts": [{"t": 30.0, "dp": [1.0, 0.0],
+                                             "agents": GUST_AGENTS}]}}),
     CompareScenario(
         "cruise", "cruise stage alone (paper-cruise): N = 20 from 150 m, 60 s; the SMC "
         "reaching laws", {"stage": "cruise", "time": {"duration": 60.0},
@@ -123,15 +131,19 @@ class Method:
 
 
 def _paper(s: CompareScenario) -> dict[str, Any]:
-    return {"stage": "mission" if s.kind == "travel" else "cluster",
-            "cruise": {"law": "clrco"}, "field": {"schedule": "segmented"},
-            "cluster": {"form": "P"}}
+    upd: dict[str, Any] = {"stage": "mission" if s.kind == "travel" else "cluster",
+                           "cruise": {"law": "clrco"}, "field": {"schedule": "segmented"},
+                           "cluster": {"form": "P"}}
+    if s.kind == "near" and s.unicycle:  # the clustering stage alone: unicycle plant
+        upd = deep_update(upd, s.unicycle)
+    return upd
 
 
-def _baseline(name: str, **extra: Any) -> Callable[[CompareScenario], dict[str, Any]]:
+def _baseline(name: str, params: dict[str, Any] | None = None, **extra: Any
+              ) -> Callable[[CompareScenario], dict[str, Any]]:
     def make(s: CompareScenario) -> dict[str, Any]:
         upd: dict[str, Any] = {"stage": "baseline",
-                               "baseline": {"name": name, "params": {"a_max": A_MAX}}}
+                               "baseline": {"name": name, "params": dict(params or {})}}
         upd.update(extra)
         return upd
     return make
@@ -149,10 +161,16 @@ METHODS: dict[str, Method] = {m.key: m for m in [
     Method("apf", "APF, fixed η", WHOLE,
            _baseline("apf", field={"schedule": "fixed"}),
            "plain APF, Eq. 6, fixed η_0 on the double integrator, damping 0.2"),
+    Method("apf_amax5", "APF, fixed η, |a| ≤ 5", WHOLE,
+           _baseline("apf", {"a_max": A_MAX}, field={"schedule": "fixed"}),
+           "plain APF with the vehicle's acceleration limit |a| <= 5 m/s²"),
     Method("olfati_saber_1", "Olfati-Saber Alg. 1", WHOLE, _baseline("olfati_saber_1"),
            "Olfati-Saber (2006) Algorithm 1 (no γ-agent)"),
     Method("olfati_saber_2", "Olfati-Saber Alg. 2", WHOLE, _baseline("olfati_saber_2"),
            "Olfati-Saber (2006) Algorithm 2, static γ-agent at p_O"),
+    Method("olfati_saber_2_amax5", "Olfati-Saber Alg. 2, |a| ≤ 5", WHOLE,
+           _baseline("olfati_saber_2", {"a_max": A_MAX}),
+           "Olfati-Saber Algorithm 2 with the vehicle's acceleration limit |a| <= 5 m/s²"),
     Method("boids", "boids + goal", WHOLE, _baseline("boids"),
            "Reynolds (1987) boids with a goal term at p_O"),
     Method("smc_clrco", "SMC CL-RCO (paper)", ("cruise",), _law("clrco"),
