@@ -14,21 +14,20 @@ from benchmarks.common import DENSITIES, jittered_lattice, print_table, timeit
 from uavswarm import kernels
 from uavswarm.control.cluster import ClusterController
 from uavswarm.fields import attraction, make_schedule
-from uavswarm.models import Unicycle, rk4_step
+from uavswarm.models import Unicycle
 from uavswarm.neighbors import PairField, choose_backend
 
 TC, N_SUB = 0.05, 4
 
 
 def package_step(ctrl: ClusterController, x: np.ndarray, state: dict) -> Any:
-    """What the engine does per control sample today: controller step, min-distance check,
-    ``n_sub`` RK4 substeps of the unicycle (``uavswarm.models``)."""
+    """What ``engine.simulate`` does per control sample of the clustering stage: controller
+    step (fused kernel on the large-swarm path), min-distance check, ``n_sub`` RK4 substeps of
+    the unicycle (``Unicycle.substeps``: compiled for large swarms)."""
     u, state, _ = ctrl.step(state, 0.0, x[..., :2], x[..., 2])
     dmin = ctrl.field.min_distance(x[..., :2])
     d = np.zeros((*x.shape[:-1], 2))
-    plant = Unicycle()
-    for _ in range(N_SUB):
-        x = rk4_step(plant.rhs, x, u, d, TC / N_SUB)
+    x = Unicycle().substeps(x, u, d, TC / N_SUB, N_SUB)
     return x, state, dmin
 
 

@@ -130,7 +130,7 @@ def run(quick: bool = False) -> dict[str, Any]:
     n_steps = base.n_steps
     seeds = list(range(n_seeds))
     results = {}
-    for backend in ("allpairs", "celllist"):
+    for backend in ("allpairs", "celllist", "compiled_allpairs"):
         cfg = _cfg(duration, backend)
         run_scenario(cfg, seeds=seeds[:4])  # warm-up (numba)
         t0 = time.perf_counter()
