@@ -299,7 +299,9 @@ PRESETS: dict[str, dict[str, Any]] = {
         "description": "SPEC §8: N = 20 from a 60 m square 150 m away; cruise with CL-RCO, then "
                        "cluster with segmented coefficients (rule A)",
         "stage": "mission",
-        "time": {"duration": 100.0},
+        # 150 s: the clustering stage settles with time constant ~1/(k k_a) = 20 s; at 100 s
+        # the post-settling window would still hold the final approach
+        "time": {"duration": 150.0},
     },
     "paper-cruise": {
         "name": "paper-cruise",
