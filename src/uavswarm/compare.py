@@ -464,7 +464,7 @@ class Winner:
         notes = []
         if self.only:
             notes.append("only passing method")
-        elif self.overlap:
+        elif self.overlap and self.method != "tie":
             notes.append("CI overlaps runner-up")
         if self.better_failing:
             notes.append(f"{METHODS[self.better_failing].label} better but FAILs")
