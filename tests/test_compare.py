@@ -81,6 +81,8 @@ def test_winners_skip_failing_methods_and_mark_ties() -> None:
     w = C.winners(pd.DataFrame(rows), "mission")
     # paper and Olfati-Saber equal; boids has a better mean but fails: said so, not a winner
     assert (w["final_C_bar"].method, w["final_C_bar"].better_failing) == ("tie", "boids")
+    assert set(w["final_C_bar"].tied) == {"paper", "olfati_saber_2"}
+    assert w["final_C_bar"].text().startswith("tie: ")
     assert (w["settling_time"].method, w["settling_time"].overlap) == ("apf", False)
     assert w["settling_time"].better_failing == ""
     only = C.winners(pd.DataFrame([r for r in rows if r["method"] in ("paper", "boids")]),

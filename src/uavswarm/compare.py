@@ -458,9 +458,12 @@ class Winner:
     overlap: bool  # its 95 % interval overlaps the runner-up's
     only: bool = False  # the only passing method with a value
     better_failing: str = ""  # a FAILing method with a better mean, if any
+    tied: tuple[str, ...] = ()  # the methods of a tie
 
     def text(self) -> str:
         lab = METHODS[self.method].label if self.method in METHODS else self.method
+        if self.tied:
+            lab = "tie: " + " = ".join(METHODS[m].label for m in self.tied)
         notes = []
         if self.only:
             notes.append("only passing method")
@@ -495,9 +498,11 @@ def winners(table: Any, scenario: str) -> dict[str, Winner | None]:
             out[key] = Winner(str(best["method"]), False, True, bf)
             continue
         second = rows.iloc[1]
-        if abs(best["mean"] - second["mean"]) <= 1e-3 * max(abs(best["mean"]),
-                                                              abs(second["mean"])):
-            out[key] = Winner("tie", True, False, bf)
+        tol = 1e-3 * max(abs(best["mean"]), abs(second["mean"]))
+        if abs(best["mean"] - second["mean"]) <= tol:
+            tied = tuple(str(m) for m, v in zip(rows["method"], rows["mean"], strict=True)
+                         if abs(v - best["mean"]) <= tol)
+            out[key] = Winner("tie", True, False, bf, tied)
             continue
         lo_b, hi_b = sorted([best["ci95_lo"], best["ci95_hi"]])
         lo_s, hi_s = sorted([second["ci95_lo"], second["ci95_hi"]])
