@@ -512,6 +512,11 @@ def winners(table: Any, scenario: str) -> dict[str, Winner | None]:
     return out
 
 
+def _esc(text: str) -> str:
+    """A Markdown table cell: ``|`` escaped."""
+    return text.replace("|", "\\|")
+
+
 def markdown(table: Any, sel: Selection) -> str:
     """One Markdown table per scenario (metrics x methods) plus a winner list."""
     lines: list[str] = []
@@ -521,12 +526,12 @@ def markdown(table: Any, sel: Selection) -> str:
             continue
         sub = table[table["scenario"] == s]
         lines += [f"### `{s}` — {SCENARIOS[s].description}", ""]
-        lines.append("| metric | " + " | ".join(METHODS[m].label for m in ms) + " |")
+        lines.append("| metric | " + " | ".join(_esc(METHODS[m].label) for m in ms) + " |")
         lines.append("|---|" + "---|" * len(ms))
         status = []
         for m in ms:
             r = sub[sub["method"] == m].iloc[0]
-            status.append(f"**{FAIL}** ({r['fail_reason']})" if r["status"] == FAIL
+            status.append(f"**{FAIL}** ({_esc(r['fail_reason'])})" if r["status"] == FAIL
                           else f"PASS ({r['seeds']} seeds)")
         lines.append("| **status** | " + " | ".join(status) + " |")
         for key, label, unit, better in METRICS:
@@ -535,7 +540,7 @@ def markdown(table: Any, sel: Selection) -> str:
                 continue
             arrow = {"high": " ↑", "low": " ↓"}.get(better, "")
             u = f" [{unit}]" if unit else ""
-            lines.append(f"| {label}{u}{arrow} | "
+            lines.append(f"| {_esc(label)}{u}{arrow} | "
                          + " | ".join(cell(rows.loc[m].to_dict()) for m in ms) + " |")
         lines.append("")
         w = winners(table, s)
