@@ -583,6 +583,7 @@ def plots(series: dict[tuple[str, str], dict[str, Any]], sel: Selection, out: Pa
             ax[1].semilogy(d["t"], d["dmin_t_min"], color=ln.get_color(), ls=":", lw=0.8)
             ax[2].semilogy(d["t"], d["rmax_t"], color=ln.get_color(), label=lab)
         d_s = 0.3
+        ax[1].set_ylim(bottom=0.05)  # a seed with UAVs on top of each other: clipped
         ax[1].axhline(d_s, color="k", lw=0.8, ls="--")
         ax[1].text(0, d_s * 1.1, "d_s", fontsize=8)
         r = convergence_radius(SCENARIOS[s].n_agents)
@@ -590,7 +591,7 @@ def plots(series: dict[tuple[str, str], dict[str, Any]], sel: Selection, out: Pa
         ax[2].text(0, r * 1.1, "R", fontsize=8)
         ax[0].set(xlabel="t [s]", ylabel="C̄ = 1/mean d_ij [1/m]", title="compactness (mean)")
         ax[1].set(xlabel="t [s]", ylabel="min d_ij [m]",
-                  title="min distance (mean; dotted: worst seed)")
+                  title="min distance (mean; dotted: worst seed; axis from 0.05 m)")
         ax[2].set(xlabel="t [s]", ylabel="max |p_i - p_O| [m]", title="swarm radius (mean)")
         ax[0].legend(fontsize=8)
         fig.suptitle(f"{s}: {SCENARIOS[s].description}", fontsize=9)
