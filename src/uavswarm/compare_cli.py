@@ -24,7 +24,8 @@ def compare_cmd(
     out: Annotated[Path, typer.Option("--out", "-o", help="output directory")],
     methods: Annotated[list[str] | None, typer.Option(
         "--methods", "-m", help="method (repeatable, or comma-separated; default: all): "
-        "paper, apf, olfati_saber_1, olfati_saber_2, boids, smc_clrco, smc_exponential, "
+        "paper, apf, apf_amax5, olfati_saber_1, olfati_saber_2, olfati_saber_2_amax5, boids, "
+        "smc_clrco, smc_exponential, "
         "smc_sat, smc_super_twisting")] = None,
     scenario: Annotated[list[str] | None, typer.Option(
         "--scenario", "-s", help="scenario (repeatable, or comma-separated; default: all): "
