@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from uavswarm import kernels
 from uavswarm.control.cluster import ClusterController
-from uavswarm.fields import make_schedule, pair_geometry, pair_repulsion
+from uavswarm.fields import make_schedule, pair_repulsion
 from uavswarm.models import rk4_step, unicycle_rhs
 from uavswarm.neighbors import AUTO_CELLLIST_N, PairField, backends, choose_backend, neighbour_pairs
 
@@ -198,13 +198,6 @@ def test_auto_backend_choice() -> None:
     field = PairField(make_schedule("segmented"))
     p = np.random.default_rng(2).uniform(0, 300, (1, AUTO_CELLLIST_N + 50, 2))
     np.testing.assert_allclose(field.repulsion(p), ALL.repulsion(p, field.schedule), atol=1e-10)
-
-
-def test_pair_distance_sum() -> None:
-    p = np.random.default_rng(4).normal(size=(3, 50, 2)) * 10
-    _, d = pair_geometry(p)
-    want = np.where(np.isfinite(d), d, 0.0).sum(axis=(1, 2)) / 2
-    np.testing.assert_allclose(kernels.pair_distance_sum(p), want, rtol=1e-12)
 
 
 def test_fused_cluster_step_matches_controller() -> None:

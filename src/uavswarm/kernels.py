@@ -647,35 +647,6 @@ def neighbour_pairs_celllist(p: Array, r: float) -> Array:
     return out[np.lexsort((out[:, 2], out[:, 1], out[:, 0]))]
 
 
-# ============================================================ all-pairs sums in O(N) memory
-@njit(parallel=True, **_OPTS)
-def _pair_distance_sum(p, out):
-    b_n, n, dim = p.shape
-    part = np.zeros((b_n, n))
-    for t in prange(b_n * n):
-        b = t // n
-        i = t % n
-        s = 0.0
-        for j in range(i + 1, n):
-            d2 = 0.0
-            for k in range(dim):
-                dk = p[b, i, k] - p[b, j, k]
-                d2 += dk * dk
-            s += math.sqrt(d2)
-        part[b, i] = s
-    for b in range(b_n):
-        out[b] = part[b].sum()
-
-
-def pair_distance_sum(p: Array) -> Array:
-    """``Σ_{i<j} d_ij`` per batch member without an N×N matrix (O(N²) time, O(N) memory):
-    the denominators of the clustering metrics ``C = 1/Σ d_ij`` and ``C̄ = 1/mean d_ij``."""
-    pb, lead = _as_batch(p)
-    out = np.empty(pb.shape[0])
-    _pair_distance_sum(pb, out)
-    return out.reshape(lead)
-
-
 # ============================================================================== fused stage kernels
 @njit(inline="always", **_OPTS)
 def _wrap(a):
