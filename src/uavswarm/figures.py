@@ -57,7 +57,7 @@ class Profile:
     cruise_duration: float = 60.0
     cluster_duration: float = 120.0
     cluster_tail: float = 0.25
-    mission_duration: float = 100.0
+    mission_duration: float = 150.0  # the paper-mission preset
     kick_duration: float = 60.0
     kick_std: float = 0.005
     map_cruise_duration: float = 40.0
@@ -1359,13 +1359,18 @@ def render_results(s: dict[str, Any], img_prefix: str = "") -> str:
       f"seeds collision-free, final C̄ {ci(mm['final_C_bar'])} 1/m, final max radius "
       f"{ci(mm['final_max_radius'])} m, post-settling peak-to-peak {ci(mm['osc_ptp_mean'])} m "
       f"and velocity RMS {ci(mm['osc_velocity_rms_mean'])} m/s, settling time "
-      f"{ci(mm['settling_time'])} s. Collision-free and compact: yes, in every seed. "
-      "'Stable' is not shown within the preset's 100 s: the cluster stage starts at ~19 s and "
-      "settles slowly (settling ~72 s), so the post-settling window (last half of the cluster "
-      "stage) still contains the final slow approach (peak-to-peak above the "
-      f"{th['claim4_osc_ptp']} m threshold, with a small velocity RMS) rather than a sustained "
-      "oscillation; the cluster-stage runs of 120 s (claim 3) show the motion decaying "
-      "monotonically (RMS speed, cluster figure).")
+      f"{ci(mm['settling_time'])} s. Collision-free: {c4['collision_free']['k']} of "
+      f"{c4['collision_free']['n']} seeds; inside the cluster radius: {c4['clustered']['k']} of "
+      f"{c4['clustered']['n']}; post-settling peak-to-peak below "
+      f"{th['claim4_osc_ptp']} m: {c4['calm']['k']} of {c4['calm']['n']}. "
+      + ("The residual motion is the end of a slow, monotone approach (the clustering stage "
+         "is a gradient flow with time constant about 1/(k k_a) = 20 s), not a sustained "
+         "oscillation: the velocity RMS is small and the cluster-stage runs (claim 3) decay "
+         "monotonically." if c4["calm"]["k"] == c4["calm"]["n"] else
+         f"'Stable' is not shown within {prof['mission_duration']:g} s: the clustering stage "
+         "settles slowly (a gradient flow with time constant about 1/(k k_a) = 20 s), so the "
+         "post-settling window (last half of the cluster stage) still contains the final "
+         "approach rather than a sustained oscillation (small velocity RMS)."))
     a("")
     a("## Fig. 4: forces against distance")
     a("")

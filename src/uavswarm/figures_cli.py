@@ -36,7 +36,7 @@ def figures_cmd(
     if out.exists() and not out.is_dir():
         console.print(f"[red]error:[/] --out {str(out)!r} is a file; give a directory")
         raise typer.Exit(2)
-    command = "uavswarm figures " + " ".join(shlex.quote(a) for a in sys.argv[1:]) \
+    command = "uavswarm " + " ".join(shlex.quote(a) for a in sys.argv[1:]) \
         if sys.argv[0].endswith("uavswarm") else "uavswarm figures " + shlex.join(
             ["--out", str(out)] + (["--quick"] if quick else [])
             + ([f"--seeds={seeds}"] if seeds != 30 else []))
