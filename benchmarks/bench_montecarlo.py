@@ -56,9 +56,11 @@ def _vmas(n_envs: int, n_agents: int, n_steps: int, p0: np.ndarray, tc: float) -
         def reward(self, agent: Any) -> Any:
             return torch.zeros(self.world.batch_dim)
 
+    t_setup = time.perf_counter()
     env = vmas.make_env(Swarm(), num_envs=n_envs, device="cpu", continuous_actions=True,
                         seed=0)
     env.reset()
+    t_setup = time.perf_counter() - t_setup
 
     def forces() -> list:
         p = torch.stack([ag.state.pos for ag in env.world.agents], 1).double()
@@ -77,7 +79,7 @@ def _vmas(n_envs: int, n_agents: int, n_steps: int, p0: np.ndarray, tc: float) -
         env.step(forces())
     dt = time.perf_counter() - t0
     return {"available": True, "version": vmas.__version__, "torch": torch.__version__,
-            "seconds": dt, "steps": n_steps}
+            "seconds": dt, "setup_seconds": t_setup, "steps": n_steps}
 
 
 def fused_batch(cfg: Any, x0: np.ndarray) -> np.ndarray:
@@ -171,14 +173,20 @@ def run(quick: bool = False) -> dict[str, Any]:
         rows.append([f"VMAS {vm['version']} (torch {vm['torch']}), forces as actions", n_seeds,
                      n_steps, vm["seconds"], 1e6 * vm["seconds"] / member_steps,
                      t_loop / vm["seconds"]])
-        out["batched_vs_vmas"] = vm["seconds"] / t_batch
+        rows.append([f"VMAS {vm['version']}, end to end (make_env + reset + steps)", n_seeds,
+                     n_steps, vm["seconds"] + vm["setup_seconds"],
+                     1e6 * (vm["seconds"] + vm["setup_seconds"]) / member_steps,
+                     t_loop / (vm["seconds"] + vm["setup_seconds"])])
+        # like for like: run_scenario is end to end (seeded initial states included), the
+        # fused row and VMAS's stepping row are steps only
+        out["batched_vs_vmas"] = (vm["seconds"] + vm["setup_seconds"]) / t_batch
         out["fused_vs_vmas"] = vm["seconds"] / t_fused
     cols = ["implementation", "seeds", "steps", "seconds", "µs / (seed·step)", "× vs loop"]
     print_table(f"Benchmark 2: Monte-Carlo, {n_seeds} seeds × 20 UAVs, clustering stage, "
                 f"{duration:g} s", cols, rows)
     if "batched_vs_vmas" in out:
-        print(f"batched run_scenario is {out['batched_vs_vmas']:.1f}× and the fused kernels "
-              f"{out['fused_vs_vmas']:.1f}× faster than VMAS")
+        print(f"end to end, batched run_scenario is {out['batched_vs_vmas']:.1f}× faster than "
+              f"VMAS; steps only, the fused kernels are {out['fused_vs_vmas']:.1f}× faster")
     elif vm:
         print(f"VMAS not run: {vm.get('reason')}")
     out.update({"columns": cols, "table": rows})
