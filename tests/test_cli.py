@@ -133,3 +133,11 @@ def test_table_presets_schema():
     assert all(n in p.stdout for n in ("paper-mission", "paper-cruise", "paper-cluster"))
     s = cli_inprocess("schema", "--markdown")
     assert "`cruise.law_params`" in s.stdout and "`field.d0`" in s.stdout
+
+
+def test_example_scenario_validates():
+    from uavswarm.config import load_scenario
+
+    root = Path(__file__).resolve().parents[1]
+    cfg = load_scenario(root / "examples" / "scenario_mission.toml")
+    assert cfg.n_agents == 30 and cfg.cruise.law == "clrco" and cfg.time.duration == 150.0
