@@ -408,10 +408,17 @@ def plan_tasks(sweep: Sweep, cases: list[Case], n_workers: int) -> list[dict[str
 
 
 def pin_threads() -> None:
-    """One numerical thread per worker process (env set before spawn; numba if loaded)."""
+    """One numerical thread per worker process (env set before spawn; numba if loaded).
+
+    Once numba is imported its thread pool may already run with more threads, and numba then
+    refuses a changed ``NUMBA_NUM_THREADS`` at its next compilation; so in that case only the
+    runtime setting ``numba.set_num_threads(1)`` is used (this also happens when a worker
+    function runs in the calling process, as in tests)."""
+    numba_loaded = "numba" in sys.modules
     for k, v in THREAD_ENV.items():
-        os.environ.setdefault(k, v)
-    if "numba" in sys.modules:
+        if not (numba_loaded and k == "NUMBA_NUM_THREADS"):
+            os.environ.setdefault(k, v)
+    if numba_loaded:
         with contextlib.suppress(Exception):
             sys.modules["numba"].set_num_threads(1)
 
@@ -770,9 +777,16 @@ def open_client(scheduler: str | None = None, workers: int | None = None,
     n = workers if workers is not None else default_workers()
     if n < 1:
         raise SweepError(f"--workers {n}: must be >= 1")
-    env = dict(dask.config.get("distributed.nanny.pre-spawn-environ", {}) or {})
-    env.update(THREAD_ENV)
-    with dask.config.set({"distributed.nanny.pre-spawn-environ": env}), \
+    # BLAS/OpenMP limits must be in the environment before the worker interpreter starts
+    # ("pre-spawn": the nanny sets them in *this* process, permanently); NUMBA_NUM_THREADS goes
+    # to the worker only ("environ", set in the child), because numba in this process refuses a
+    # changed value once its threads run.
+    pre = dict(dask.config.get("distributed.nanny.pre-spawn-environ", {}) or {})
+    pre.update({k: v for k, v in THREAD_ENV.items() if k != "NUMBA_NUM_THREADS"})
+    child = dict(dask.config.get("distributed.nanny.environ", {}) or {})
+    child["NUMBA_NUM_THREADS"] = THREAD_ENV["NUMBA_NUM_THREADS"]
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": pre,
+                          "distributed.nanny.environ": child}), \
             LocalCluster(**_local_cluster_kwargs(n)) as cluster, Client(cluster) as client:
         yield client
 
