@@ -186,6 +186,7 @@ def simulate(plant: Any, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: float
     n_d = getattr(plant, "n_d", dim)
     wind = np.zeros(n_d) if disturbance.wind is None else np.asarray(disturbance.wind, float)
     noise_std = np.broadcast_to(np.asarray(disturbance.input_noise_std, float), (n_d,))
+    d_const = np.ascontiguousarray(np.broadcast_to(wind, (b, n, n_d)))
     gusts = sorted(disturbance.gusts, key=lambda g: g.t)
     gi = 0
     recorder = MemoryRecorder() if recorder is None else recorder
@@ -216,7 +217,7 @@ def simulate(plant: Any, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: float
             progress(k)
         if k == n_steps:
             break
-        d = np.broadcast_to(wind, (b, n, n_d))
+        d = d_const
         if np.any(noise_std > 0):
             noise = np.stack([r.standard_normal((n, n_d)) for r in rngs])
             d = d + noise_std * noise

@@ -687,7 +687,12 @@ def cluster_step_p(force, theta, theta_r_prev, valid_prev, k, k_omega, v_max, om
 def unicycle_rk4(x, vw, dist, h, n_sub, out):
     """``n_sub`` classical RK4 steps of the unicycle ``ẋ = v cos θ + d_x``, ``ẏ = v sin θ + d_y``,
     ``θ̇ = ω`` with ``(v, ω)`` and the drift ``d`` held; ``x (B, N, 3)``, ``vw, dist (B, N, 2)``.
-    The same stages as :func:`uavswarm.models.rk4_step` on :func:`unicycle_rhs`, per UAV."""
+    The same stages as :func:`uavswarm.models.rk4_step` on :func:`unicycle_rhs`, per UAV.
+
+    Since ``ω`` is held, the stage headings are ``θ``, ``θ + hω/2`` (twice) and ``θ + hω``: their
+    cosines and sines come from those of ``θ`` by rotation (angle addition), with one
+    ``sin``/``cos`` of ``θ`` per control period and one of ``hω/2`` and ``hω``; equal to the
+    NumPy stages to rounding (tested to 1e-12)."""
     b_n, n, _ = x.shape
     for t in prange(b_n * n):
         b = t // n
@@ -699,21 +704,22 @@ def unicycle_rk4(x, vw, dist, h, n_sub, out):
         w = vw[b, i, 1]
         dx = dist[b, i, 0]
         dy = dist[b, i, 1]
+        c1 = math.cos(th)
+        s1 = math.sin(th)
+        ch = math.cos(0.5 * h * w)
+        sh = math.sin(0.5 * h * w)
+        cf = math.cos(h * w)
+        sf = math.sin(h * w)
         for _ in range(n_sub):
-            k1x = v * math.cos(th) + dx
-            k1y = v * math.sin(th) + dy
-            t2 = th + 0.5 * h * w
-            k2x = v * math.cos(t2) + dx
-            k2y = v * math.sin(t2) + dy
-            t3 = th + 0.5 * h * w
-            k3x = v * math.cos(t3) + dx
-            k3y = v * math.sin(t3) + dy
-            t4 = th + h * w
-            k4x = v * math.cos(t4) + dx
-            k4y = v * math.sin(t4) + dy
-            px = px + (h / 6.0) * (k1x + 2.0 * k2x + 2.0 * k3x + k4x)
-            py = py + (h / 6.0) * (k1y + 2.0 * k2y + 2.0 * k3y + k4y)
+            c2 = c1 * ch - s1 * sh
+            s2 = s1 * ch + c1 * sh
+            c4 = c1 * cf - s1 * sf
+            s4 = s1 * cf + c1 * sf
+            px = px + (h / 6.0) * (v * (c1 + 4.0 * c2 + c4) + 6.0 * dx)
+            py = py + (h / 6.0) * (v * (s1 + 4.0 * s2 + s4) + 6.0 * dy)
             th = th + (h / 6.0) * (w + 2.0 * w + 2.0 * w + w)
+            c1 = c4
+            s1 = s4
         out[b, i, 0] = px
         out[b, i, 1] = py
         out[b, i, 2] = th
@@ -726,6 +732,7 @@ def unicycle_rk4(x, vw, dist, h, n_sub, out):
 @njit(parallel=True, **_OPTS)
 def _repulsion_allpairs(p, edges, a, b, lut, inv_bw, d0, out):
     bn, n, dim = p.shape
+    inv_d0 = 1.0 / d0
     for m in prange(bn):
         for i in range(n):
             for c in range(dim):
@@ -739,7 +746,8 @@ def _repulsion_allpairs(p, edges, a, b, lut, inv_bw, d0, out):
                 d = math.sqrt(d2)
                 if d > d0:
                     continue
-                w = _eta(d, edges, a, b, lut, inv_bw) * ((1.0 / d - 1.0 / d0) / (d * d)) / d
+                inv = 1.0 / d
+                w = _eta(d, edges, a, b, lut, inv_bw) * (inv - inv_d0) * (inv * inv * inv)
                 for c in range(dim):
                     f = w * (p[m, i, c] - p[m, j, c])
                     out[m, i, c] += f
@@ -816,3 +824,20 @@ def min_distance_allpairs(p: Array) -> Array:
     out = np.empty(pb.shape[0])
     _min_allpairs(pb, out)
     return out.reshape(lead)
+
+
+@njit(**_OPTS)
+def too_close_later(p, r, out):
+    """``out[j] = True`` where some ``i < j`` has ``||p_i - p_j|| <= r`` (the spacing check of
+    seeded starts, :func:`uavswarm.mission.spaced_uniform`); ``p (N, dim)``."""
+    n, dim = p.shape
+    for j in range(n):
+        out[j] = False
+        for i in range(j):
+            d2 = 0.0
+            for c in range(dim):
+                dc = p[i, c] - p[j, c]
+                d2 += dc * dc
+            if math.sqrt(d2) <= r:
+                out[j] = True
+                break

@@ -79,11 +79,20 @@ def spaced_uniform(rng: np.random.Generator, n: int, center: Array, side: float,
     p = center + side * (rng.random((n, dim)) - 0.5)
     if min_spacing <= 0 or n < 2:
         return p
+    small = n <= 256
+    if small:
+        from uavswarm.kernels import too_close_later
+
+        mask = np.empty(n, dtype=np.bool_)
     for _ in range(max_rounds):
-        pairs = cKDTree(p).query_pairs(min_spacing, output_type="ndarray")
-        if pairs.size == 0:
+        if small:  # compiled all-pairs check: a k-d tree costs more than it saves here
+            too_close_later(p, float(min_spacing), mask)
+            redo = np.flatnonzero(mask)
+        else:
+            pairs = cKDTree(p).query_pairs(min_spacing, output_type="ndarray")
+            redo = np.unique(pairs[:, 1]) if pairs.size else pairs[:0, 0]
+        if redo.size == 0:
             return p
-        redo = np.unique(pairs[:, 1])
         p[redo] = center + side * (rng.random((redo.size, dim)) - 0.5)
     raise ConfigError(f"cannot place {n} UAVs {min_spacing} m apart in a {side} m square: lower "
                       "initial.min_spacing or raise initial.side")
