@@ -380,6 +380,17 @@ def format_validation_error(e: ValidationError, source: str = "config") -> str:
     return f"{source}: {where}{msg}"
 
 
+def read_toml(path: Path, what: str) -> dict[str, Any]:
+    """The TOML table in ``path``; a missing file or bad TOML is a one-line :class:`ConfigError`
+    that starts with ``what`` (e.g. ``"scenario file 'x.toml'"``)."""
+    if not path.is_file():
+        raise ConfigError(f"{what} not found")
+    try:
+        return tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"{what}: not valid TOML: {e}") from None
+
+
 def build_scenario(data: dict[str, Any], source: str = "config") -> Scenario:
     try:
         return Scenario(**data)
@@ -402,12 +413,7 @@ def load_scenario(path: str | Path | None = None, preset: str | None = None,
         source = f"preset {preset}"
     elif path is not None:
         p = Path(path)
-        if not p.is_file():
-            raise ConfigError(f"scenario file {str(p)!r} not found")
-        try:
-            data = tomllib.loads(p.read_text())
-        except tomllib.TOMLDecodeError as e:
-            raise ConfigError(f"{p}: not valid TOML: {e}") from None
+        data = read_toml(p, f"scenario file {str(p)!r}")
         source = str(p)
     if overrides:
         data = apply_overrides(data, overrides)

@@ -57,7 +57,14 @@ from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from uavswarm.config import PRESETS, ConfigError, Scenario, apply_overrides, build_scenario
+from uavswarm.config import (
+    PRESETS,
+    ConfigError,
+    Scenario,
+    apply_overrides,
+    build_scenario,
+    read_toml,
+)
 
 MANIFEST = "sweep.json"
 RESULTS = "results"
@@ -298,12 +305,10 @@ def _base_data(spec: SweepSpec, source: str, base_dir: Path) -> tuple[dict[str, 
         data, where = dict(PRESETS[b.preset]), f"preset {b.preset}"
     else:
         p = Path(b.file) if Path(b.file).is_absolute() else base_dir / b.file  # type: ignore[arg-type]
-        if not p.is_file():
-            raise SweepError(f"{source}: base.file {b.file!r}: no such file (looked in {p})")
         try:
-            data = tomllib.loads(p.read_text())
-        except tomllib.TOMLDecodeError as e:
-            raise SweepError(f"{source}: base.file {str(p)!r}: not valid TOML: {e}") from None
+            data = read_toml(p, f"{source}: base.file {str(p)!r}")
+        except ConfigError as e:
+            raise SweepError(str(e)) from None
         where = str(p)
     if b.set:
         try:
