@@ -158,15 +158,18 @@ def run(
         (staging / "metrics.json").write_text(json.dumps(_json_safe(body), indent=2) + "\n")
         (staging / "config.toml").write_text(tomli_w.dumps(_toml_safe(cfg)))
         want_plots = plots if plots is not None else cfg.output.plots
+        # the in-memory record (every sample, or every keep_every-th one when streamed)
+        ds = to_dataset(result) if want_plots or (want_traj and not stream) else None
         if want_traj:
-            write_dataset(to_dataset(full_record(result)), staging,
-                          "zarr" if stream else cfg.output.format)
             if stream:
+                write_dataset(to_dataset(full_record(result)), staging, "zarr")
                 shutil.rmtree(staging / ".record.zarr")
+            else:
+                write_dataset(ds, staging, cfg.output.format)
         if want_plots:
             from uavswarm.viz.plots import save_run_plots
 
-            save_run_plots(to_dataset(result), staging)
+            save_run_plots(ds, staging)
         written = publish(staging, out)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
