@@ -180,6 +180,7 @@ def write_dataset(ds: xr.Dataset, directory: Path, fmt: str = "auto") -> Path:
     try:
         with warnings.catch_warnings():  # zarr v3: fixed-width strings, consolidated metadata
             warnings.simplefilter("ignore", UserWarning)
+            warnings.filterwarnings("ignore", message="The data type")
             ds.to_zarr(tmp_dir / "store.zarr", mode="w")
         if final.exists():
             shutil.rmtree(final)

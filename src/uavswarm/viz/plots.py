@@ -161,7 +161,8 @@ def plot_overview(ds: xr.Dataset) -> Figure:
     ax.set_yscale("log")
     ax.set_title("$\\bar C$ = 1/mean $d_{ij}$ [1/m]")
     _mark_switch(ax, ds)
-    ax.legend(fontsize=7)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7)
     ax = axs[1, 0]
     ax.plot(t, ds["min_distance"], "k", lw=1)
     ax.axhline(cfg["field"]["d_s"], color="crimson", ls="--", label="$d_s$")
