@@ -355,13 +355,19 @@ def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any
     return out
 
 
-def format_validation_error(e: ValidationError, source: str = "config") -> str:
-    """One line: ``source: field = value: what is allowed``."""
+def first_error(e: ValidationError) -> tuple[dict[str, Any], str, str]:
+    """The first error of ``e`` as ``(error, dotted location, message)``, the message without
+    pydantic's ``"Value error, "`` prefix (shared by the scenario and sweep error lines)."""
     err = e.errors()[0]
-    loc = ".".join(str(x) for x in err["loc"])
     msg = err["msg"]
     if msg.startswith("Value error, "):
         msg = msg[len("Value error, "):]
+    return err, ".".join(str(x) for x in err["loc"]), msg
+
+
+def format_validation_error(e: ValidationError, source: str = "config") -> str:
+    """One line: ``source: field = value: what is allowed``."""
+    err, loc, msg = first_error(e)
     if err["type"] == "extra_forbidden":
         parent = Scenario
         for part in err["loc"][:-1]:

@@ -63,6 +63,7 @@ from uavswarm.config import (
     Scenario,
     apply_overrides,
     build_scenario,
+    first_error,
     read_toml,
 )
 
@@ -172,11 +173,7 @@ class SweepSpec(_Strict):
 
 
 def _format_sweep_error(e: ValidationError, source: str) -> str:
-    err = e.errors()[0]
-    loc = ".".join(str(x) for x in err["loc"])
-    msg = err["msg"]
-    if msg.startswith("Value error, "):
-        msg = msg[len("Value error, "):]
+    err, loc, msg = first_error(e)
     if err["type"] == "extra_forbidden":
         model: Any = SweepSpec
         for part in err["loc"][:-1]:
