@@ -11,9 +11,8 @@ import numpy as np
 
 from benchmarks import reference as ref
 from benchmarks.common import DENSITIES, jittered_lattice, print_table, timeit
-from uavswarm import kernels
 from uavswarm.control.cluster import ClusterController
-from uavswarm.fields import attraction, make_schedule
+from uavswarm.fields import make_schedule
 from uavswarm.models import Unicycle
 from uavswarm.neighbors import PairField, choose_backend
 
@@ -29,22 +28,6 @@ def package_step(ctrl: ClusterController, x: np.ndarray, state: dict) -> Any:
     d = np.zeros((*x.shape[:-1], 2))
     x = Unicycle().substeps(x, u, d, TC / N_SUB, N_SUB)
     return x, state, dmin
-
-
-def fused_step(ctrl: ClusterController, x: np.ndarray, state: dict) -> Any:
-    """The same step with the fused kernels of :mod:`uavswarm.kernels` (controller and plant)."""
-    p, th = x[..., :2], np.ascontiguousarray(x[..., 2])
-    force = attraction(p, ctrl.p_o, ctrl.k_a) + ctrl.field.repulsion(p)
-    b, n = th.shape
-    v, w, thr, al = (np.empty((b, n)) for _ in range(4))
-    act = np.empty((b, n), dtype=np.bool_)
-    kernels.cluster_step_p(force, th, state["theta_r"], state["valid"], ctrl.k, ctrl.k_omega,
-                           ctrl.v_max, ctrl.omega_max, ctrl.v_nonneg, ctrl.force_deadband,
-                           ctrl.Tc, v, w, thr, al, act)
-    dmin = ctrl.field.min_distance(p)
-    out = np.empty_like(x)
-    kernels.unicycle_rk4(x, np.stack([v, w], -1), np.zeros((b, n, 2)), TC / N_SUB, N_SUB, out)
-    return out, {"theta_r": thr, "valid": act, "v": v}, dmin
 
 
 def run(quick: bool = False) -> dict[str, Any]:
@@ -71,17 +54,15 @@ def run(quick: bool = False) -> dict[str, Any]:
             t_force_ref = timeit(lambda p=p: ref.repulsion(p[0], sch.edges, sch.a, sch.b),
                                  ref_reps)
             t_step = timeit(partial(package_step, ctrl, x, state), reps)
-            t_fused = timeit(partial(fused_step, ctrl, x, state), reps)
             x_ref = x[0].copy()
             st_ref = {"theta_r": np.zeros(n), "valid": np.zeros(n, dtype=bool)}
             t_step_ref = timeit(partial(ref.cluster_step, x_ref, st_ref, sch.edges, sch.a, sch.b),
                                 ref_reps)
-            # the three step implementations agree
+            # the two step implementations agree
             x1, _, dm1 = package_step(ctrl, x, state)
-            x2, _, dm2 = fused_step(ctrl, x, state)
             x3, _, dm3 = ref.cluster_step(x_ref, st_ref, sch.edges, sch.a, sch.b)
-            step_err = float(max(np.max(np.abs(x1 - x2)), np.max(np.abs(x1[0] - x3))))
-            assert step_err < 1e-9 and dm1[0] == dm2[0] == dm3, (step_err, dm1, dm2, dm3)
+            step_err = float(np.max(np.abs(x1[0] - x3)))
+            assert step_err < 1e-9 and dm1[0] == dm3, (step_err, dm1, dm3)
             rows.append({
                 "density": dens, "spacing_m": spacing, "N": n,
                 "backend": choose_backend(n), "pairs": pairs, "neighbours_mean": 2 * pairs / n,
@@ -91,25 +72,23 @@ def run(quick: bool = False) -> dict[str, Any]:
                 "force_pairs_per_s": pairs / t_force["wall_s"],
                 "force_ref_pairs_per_s": pairs / t_force_ref["wall_s"],
                 "step_ms": 1e3 * t_step["wall_s"], "step_cpu_ms": 1e3 * t_step["cpu_s"],
-                "step_fused_ms": 1e3 * t_fused["wall_s"],
                 "step_ref_ms": 1e3 * t_step_ref["wall_s"],
                 "step_ratio": t_step_ref["wall_s"] / t_step["wall_s"],
-                "step_fused_ratio": t_step_ref["wall_s"] / t_fused["wall_s"],
                 "force_rel_err": rel_err, "step_max_abs_diff": step_err,
             })
             print(f"  forces {dens} N={n}: {rows[-1]['force_ms']:.2f} ms vs "
                   f"{rows[-1]['force_ref_ms']:.2f} ms", flush=True)
     cols = ["density", "N", "backend", "nbrs", "force ms", "force cpu ms", "ref ms", "×",
-            "Mpairs/s", "ref Mpairs/s", "step ms", "fused ms", "ref step ms", "×", "× fused"]
+            "Mpairs/s", "ref Mpairs/s", "step ms", "step cpu ms", "ref step ms", "×"]
     table = [[r["density"], r["N"], r["backend"], r["neighbours_mean"], r["force_ms"],
               r["force_cpu_ms"], r["force_ref_ms"], r["force_ratio"],
               r["force_pairs_per_s"] / 1e6, r["force_ref_pairs_per_s"] / 1e6, r["step_ms"],
-              r["step_fused_ms"], r["step_ref_ms"], r["step_ratio"], r["step_fused_ratio"]]
+              r["step_cpu_ms"], r["step_ref_ms"], r["step_ratio"]]
              for r in rows]
     print_table("Benchmark 1: force evaluation and clustering-stage step (median wall time)",
                 cols, table)
     return {"rows": rows, "columns": cols, "table": table,
             "notes": "pairs: unordered pairs within d0 = 14.3; times: median wall clock; "
                      "'step' = ClusterController.step + field.min_distance + 4 RK4 substeps "
-                     "(package path); 'fused' = the same with kernels.cluster_step_p and "
-                     "kernels.unicycle_rk4"}
+                     "(package path: the fused kernels kernels.cluster_step_p and "
+                     "kernels.unicycle_rk4 on the compiled backends)"}

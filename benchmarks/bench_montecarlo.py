@@ -13,6 +13,10 @@ import numpy as np
 from benchmarks.common import print_table
 from uavswarm.config import load_scenario
 from uavswarm.mission import run_scenario
+from uavswarm.neighbors import choose_backend
+
+REPEATS = 3
+"""The batched run (auto backend) and VMAS's stepping are each timed this many times (median)."""
 
 
 def _cfg(duration: float, backend: str) -> Any:
@@ -74,52 +78,16 @@ def _vmas(n_envs: int, n_agents: int, n_steps: int, p0: np.ndarray, tc: float) -
         return [f[:, i].float() for i in range(n_agents)]
 
     env.step(forces())  # warm-up
-    t0 = time.perf_counter()
-    for _ in range(n_steps):
-        env.step(forces())
-    dt = time.perf_counter() - t0
+    times = []
+    for _ in range(REPEATS):
+        env.reset()
+        t0 = time.perf_counter()
+        for _ in range(n_steps):
+            env.step(forces())
+        times.append(time.perf_counter() - t0)
     return {"available": True, "version": vmas.__version__, "torch": torch.__version__,
-            "seconds": dt, "setup_seconds": t_setup, "steps": n_steps}
-
-
-def fused_batch(cfg: Any, x0: np.ndarray) -> np.ndarray:
-    """The clustering stage of ``cfg`` for a whole batch ``x0 (B, N, 3)`` with the fused kernels
-    (force, controller, plant, min-distance check per sample): what ``engine.simulate`` does for
-    this stage once the integration noted in docs/performance.md is made."""
-    from uavswarm import kernels
-    from uavswarm.mission import pair_field_of
-
-    field = pair_field_of(cfg)
-    sch = field.schedule
-    c, tc, n_sub = cfg.cluster, cfg.time.Tc, cfg.time.n_sub
-    p_o = np.asarray(cfg.field.p_o, float)
-    b, n, _ = x0.shape
-    x = x0.copy()
-    thr = np.zeros((b, n))
-    valid = np.zeros((b, n), dtype=np.bool_)
-    v, w, al = (np.empty((b, n)) for _ in range(3))
-    act = np.empty((b, n), dtype=np.bool_)
-    thr_new = np.empty((b, n))
-    dist = np.zeros((b, n, 2))
-    vw = np.empty((b, n, 2))
-    out = np.empty_like(x)
-    for k in range(cfg.n_steps + 1):
-        p = x[..., :2]
-        force = cfg.field.k_a * (p_o - p) + kernels.repulsion_celllist(p, sch.edges, sch.a,
-                                                                          sch.b)
-        kernels.cluster_step_p(force, np.ascontiguousarray(x[..., 2]), thr, valid, c.k,
-                               c.k_omega, c.v_max, c.omega_max, c.v_nonneg, c.force_deadband,
-                               tc, v, w, thr_new, al, act)
-        kernels.min_distance_celllist(p)
-        if k == cfg.n_steps:
-            break
-        thr, thr_new = thr_new, thr
-        valid = act.copy()
-        vw[..., 0] = v
-        vw[..., 1] = w
-        kernels.unicycle_rk4(x, vw, dist, tc / n_sub, n_sub, out)
-        x, out = out, x
-    return x
+            "seconds": float(np.median(times)), "seconds_all": times, "setup_seconds": t_setup,
+            "steps": n_steps}
 
 
 def run(quick: bool = False) -> dict[str, Any]:
@@ -132,14 +100,17 @@ def run(quick: bool = False) -> dict[str, Any]:
     n_steps = base.n_steps
     seeds = list(range(n_seeds))
     results = {}
+    auto = choose_backend(20, "auto", n_seeds)
     for backend in ("allpairs", "celllist", "compiled_allpairs"):
         cfg = _cfg(duration, backend)
         run_scenario(cfg, seeds=seeds[:4])  # warm-up (numba)
-        t0 = time.perf_counter()
-        res = run_scenario(cfg, seeds=seeds)
-        results[backend] = (time.perf_counter() - t0, res)
-    t_batch, res_b = min(results.values(), key=lambda v: v[0])
-    best = min(results, key=lambda k: results[k][0])
+        times = []
+        for _ in range(REPEATS if backend == auto else 1):
+            t0 = time.perf_counter()
+            res = run_scenario(cfg, seeds=seeds)
+            times.append(time.perf_counter() - t0)
+        results[backend] = (float(np.median(times)), res)
+    t_batch, res_b = results[auto]
     t0 = time.perf_counter()
     max_diff = 0.0
     for s in seeds[:n_loop]:
@@ -147,24 +118,16 @@ def run(quick: bool = False) -> dict[str, Any]:
         max_diff = max(max_diff, float(np.max(np.abs(single.result.x[0] - res_b.result.x[s]))))
     t_loop = (time.perf_counter() - t0) * n_seeds / n_loop
     out.update({"steps": n_steps, "batched_s": {k: v[0] for k, v in results.items()},
-                "batched_best_backend": best, "loop_s_extrapolated": t_loop,
+                "batched_auto_backend": auto, "repeats": REPEATS, "loop_s_extrapolated": t_loop,
                 "loop_timed_runs": n_loop, "batch_vs_single_max_abs_diff": max_diff})
     member_steps = n_seeds * n_steps
     for k, (t, _) in results.items():
-        rows.append([f"uavswarm batched ({k})", n_seeds, n_steps, t, 1e6 * t / member_steps,
-                     t_loop / t])
+        tag = ", the auto choice" if k == auto else ""
+        rows.append([f"uavswarm batched ({k}{tag})", n_seeds, n_steps, t,
+                     1e6 * t / member_steps, t_loop / t])
     rows.append([f"uavswarm loop of single runs ({n_loop} timed, ×{n_seeds // n_loop})",
                  n_seeds, n_steps, t_loop, 1e6 * t_loop / member_steps, 1.0])
-    # fused kernels on the same initial states (the integration this issue asks for)
     x0 = res_b.result.x[:, 0]
-    fused_batch(base, x0[:4])  # warm-up
-    t0 = time.perf_counter()
-    x_end = fused_batch(base, x0)
-    t_fused = time.perf_counter() - t0
-    fused_diff = float(np.max(np.abs(x_end - res_b.result.x[:, -1])))
-    rows.append(["uavswarm fused kernels, batched (steps only)", n_seeds, n_steps, t_fused,
-                 1e6 * t_fused / member_steps, t_loop / t_fused])
-    out.update({"fused_s": t_fused, "fused_vs_run_scenario_max_abs_diff": fused_diff})
     # VMAS: the same initial positions, the same forces as actions
     p0 = x0[..., :2]
     vm = _vmas(n_seeds, 20, n_steps, p0, base.time.Tc)
@@ -177,16 +140,17 @@ def run(quick: bool = False) -> dict[str, Any]:
                      n_steps, vm["seconds"] + vm["setup_seconds"],
                      1e6 * (vm["seconds"] + vm["setup_seconds"]) / member_steps,
                      t_loop / (vm["seconds"] + vm["setup_seconds"])])
-        # like for like: run_scenario is end to end (seeded initial states included), the
-        # fused row and VMAS's stepping row are steps only
+        # like for like: run_scenario is timed end to end (seeded initial states included);
+        # against VMAS's steps alone too (the stricter comparison)
         out["batched_vs_vmas"] = (vm["seconds"] + vm["setup_seconds"]) / t_batch
-        out["fused_vs_vmas"] = vm["seconds"] / t_fused
+        out["batched_vs_vmas_steps_only"] = vm["seconds"] / t_batch
     cols = ["implementation", "seeds", "steps", "seconds", "µs / (seed·step)", "× vs loop"]
     print_table(f"Benchmark 2: Monte-Carlo, {n_seeds} seeds × 20 UAVs, clustering stage, "
                 f"{duration:g} s", cols, rows)
     if "batched_vs_vmas" in out:
-        print(f"end to end, batched run_scenario is {out['batched_vs_vmas']:.1f}× faster than "
-              f"VMAS; steps only, the fused kernels are {out['fused_vs_vmas']:.1f}× faster")
+        print(f"batched run_scenario (end to end) is {out['batched_vs_vmas']:.2f}× faster than "
+              f"VMAS end to end, {out['batched_vs_vmas_steps_only']:.2f}× faster than VMAS's "
+              "steps alone")
     elif vm:
         print(f"VMAS not run: {vm.get('reason')}")
     out.update({"columns": cols, "table": rows})

@@ -31,9 +31,6 @@ def plot_scaling(forces: dict, path: Path) -> None:
             n = [r["N"] for r in rows]
             ax.loglog(n, [r[f"{what}_ms"] for r in rows], "o" + ls, color="C0",
                       label=f"uavswarm ({dens})")
-            if what == "step":
-                ax.loglog(n, [r["step_fused_ms"] for r in rows], "^" + ls, color="C2",
-                          label=f"uavswarm fused kernels ({dens})")
             ax.loglog(n, [r[f"{what}_ref_ms"] for r in rows], "s" + ls, color="C3",
                       label=f"NumPy + cKDTree ({dens})")
         n_all = sorted({r["N"] for r in forces["rows"]})

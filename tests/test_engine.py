@@ -143,17 +143,27 @@ def test_compiled_unicycle_substeps_match_numpy():
                                atol=1e-12)
 
 
-def test_fused_cluster_step_matches_numpy():
+@pytest.mark.parametrize("backend", ["celllist", "compiled_allpairs"])
+def test_fused_cluster_step_matches_numpy(backend: str):
+    """``ClusterController.step`` on a compiled backend (the fused kernel) against the NumPy
+    path: the same commands, bearing state and signals, from strided views of the state."""
     from uavswarm.control.cluster import ClusterController
 
     rng = np.random.default_rng(6)
-    p = rng.uniform(-30, 30, (2, 300, 2))
-    theta = rng.uniform(-np.pi, np.pi, (2, 300))
-    small = ClusterController(PairField(segmented(), backend="allpairs"), np.zeros(2))
-    large = ClusterController(PairField(segmented(), backend="celllist"), np.zeros(2))
+    x = np.concatenate([rng.uniform(-30, 30, (2, 300, 2)),
+                        rng.uniform(-np.pi, np.pi, (2, 300, 1))], axis=-1)
+    small = ClusterController(PairField(segmented(), backend="allpairs"), np.array([1.0, -2.0]))
+    large = ClusterController(PairField(segmented(), backend=backend), np.array([1.0, -2.0]))
+    p, theta = x[..., :2], x[..., 2]
     s_small, s_large = small.init(p, theta), large.init(p, theta)
     for _ in range(3):
-        u1, s_small, _ = small.step(s_small, 0.0, p, theta)
-        u2, s_large, _ = large.step(s_large, 0.0, p, theta)
+        u1, s_small, g1 = small.step(s_small, 0.0, p, theta)
+        u2, s_large, g2 = large.step(s_large, 0.0, p, theta)
         np.testing.assert_allclose(u1, u2, rtol=1e-9, atol=1e-12)
-        theta = theta + 0.05 * u1[..., 1]
+        np.testing.assert_allclose(s_small["theta_r"], s_large["theta_r"], atol=1e-12)
+        np.testing.assert_array_equal(s_small["valid"], s_large["valid"])
+        for key in ("force", "alpha_r", "v_cmd", "omega_cmd"):
+            np.testing.assert_allclose(g1[key], g2[key], rtol=1e-9, atol=1e-12)
+        x = x.copy()
+        x[..., 2] += 0.05 * u1[..., 1]
+        p, theta = x[..., :2], x[..., 2]

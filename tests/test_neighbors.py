@@ -200,28 +200,43 @@ def test_auto_backend_choice() -> None:
     np.testing.assert_allclose(field.repulsion(p), ALL.repulsion(p, field.schedule), atol=1e-10)
 
 
-def test_fused_cluster_step_matches_controller() -> None:
+@pytest.mark.parametrize("v_nonneg", [False, True])
+def test_fused_cluster_step_matches_controller(v_nonneg: bool) -> None:
+    """The fused form-P kernel (attraction added in the kernel) against the NumPy controller,
+    over several samples so the previous-bearing path and the dead-band are exercised."""
     rng = np.random.default_rng(5)
     b, n = 3, 60
     field = PairField(make_schedule("segmented"), backend="allpairs")
-    ctrl = ClusterController(field=field, p_o=np.zeros(2))
-    p = rng.uniform(-20, 20, (b, n, 2))
-    theta = rng.uniform(-np.pi, np.pi, (b, n))
+    p_o = np.array([3.0, -2.0])
+    ctrl = ClusterController(field=field, p_o=p_o, v_nonneg=v_nonneg, force_deadband=1e-3)
+    x = np.concatenate([rng.uniform(-20, 20, (b, n, 2)), rng.uniform(-np.pi, np.pi, (b, n, 1))],
+                       axis=-1)
+    x[0, 0, :2] = p_o  # no repulsion reaches it and no attraction: inside the dead-band
+    x[0, 1:, :2] += 40.0
+    p, theta = x[..., :2], x[..., 2]  # strided views, as the engine passes them
     state = ctrl.init(p, theta)
-    for _ in range(3):  # the previous-bearing path is exercised from the 2nd sample on
+    for _ in range(3):
         u, new, sig = ctrl.step(state, 0.0, p, theta)
-        outs = [np.empty((b, n)) for _ in range(4)] + [np.empty((b, n), dtype=np.bool_)]
-        kernels.cluster_step_p(sig["force"], theta, state["theta_r"], state["valid"], ctrl.k,
-                               ctrl.k_omega, ctrl.v_max, ctrl.omega_max, ctrl.v_nonneg,
-                               ctrl.force_deadband, ctrl.Tc, *outs)
-        v, w, thr, al, act = outs
-        np.testing.assert_allclose(v, u[..., 0], rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(w, u[..., 1], rtol=1e-9, atol=1e-9)
+        f_rep = field.repulsion(p)
+        force = np.empty((b, n, 2))
+        vw = np.empty((b, n, 2))
+        thr, al = np.empty((b, n)), np.empty((b, n))
+        act = np.empty((b, n), dtype=np.bool_)
+        kernels.cluster_step_p(f_rep, p, p_o, ctrl.k_a, theta, state["theta_r"],
+                               state["valid"], ctrl.k, ctrl.k_omega, ctrl.v_max, ctrl.omega_max,
+                               ctrl.v_nonneg, ctrl.force_deadband, ctrl.Tc, force, vw, thr, al,
+                               act)
+        np.testing.assert_array_equal(force, sig["force"])
+        np.testing.assert_allclose(vw[..., 0], u[..., 0], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(vw[..., 1], u[..., 1], rtol=1e-9, atol=1e-9)
         np.testing.assert_allclose(thr, new["theta_r"], atol=1e-14)
         np.testing.assert_allclose(al, sig["alpha_r"], atol=1e-12)
         np.testing.assert_array_equal(act, new["valid"])
+        assert not act[0, 0] and vw[0, 0, 1] == 0.0
         state = new
-        theta = theta + 0.05 * u[..., 1]
+        x = x.copy()
+        x[..., 2] += 0.05 * u[..., 1]
+        p, theta = x[..., :2], x[..., 2]
 
 
 def test_fused_unicycle_rk4_matches_models() -> None:
@@ -235,6 +250,10 @@ def test_fused_unicycle_rk4_matches_models() -> None:
     got = np.empty_like(x)
     kernels.unicycle_rk4(x, vw, dist, 0.0125, 4, got)
     np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-13)
+    wide = np.concatenate([vw, np.ones_like(vw)], axis=-1)  # (v, ω) as a strided view
+    got_view = np.empty_like(x)
+    kernels.unicycle_rk4(x, wide[..., :2], dist, 0.0125, 4, got_view)
+    np.testing.assert_array_equal(got_view, got)
 
 
 @SETTINGS

@@ -655,32 +655,40 @@ def _wrap(a):
 
 
 @njit(parallel=True, **_OPTS)
-def cluster_step_p(force, theta, theta_r_prev, valid_prev, k, k_omega, v_max, omega_max,
-                   v_nonneg, deadband, tc, v_out, omega_out, theta_r_out, alpha_out, active_out):
+def cluster_step_p(f_rep, p, p_o, k_a, theta, theta_r_prev, valid_prev, k, k_omega, v_max,
+                   omega_max, v_nonneg, deadband, tc, force_out, vw_out, theta_r_out, alpha_out,
+                   active_out):
     """Clustering-stage controller, form P with ``θ̇_r`` from the previous sample, fused
-    (SPEC §4; same math as ``ClusterController.step``): ``v = k F·h``, ``θ_r = atan2(F_y, F_x)``,
-    ``α_r = wrap(θ_r - θ)``, ``ω = k_ω α_r + θ̇_r`` outside the dead-band ``||F|| < F_db``
-    (``ω = 0`` inside), then the input limits.  Arrays ``(B, N)`` (``force (B, N, 2)``)."""
+    (SPEC §4; same math as ``ClusterController.step``): the net force
+    ``F = k_a (p_O - p) + F_rep`` (Eq. 3 plus the repulsion ``f_rep``), ``v = k F·h``,
+    ``θ_r = atan2(F_y, F_x)``, ``α_r = wrap(θ_r - θ)``, ``ω = k_ω α_r + θ̇_r`` outside the
+    dead-band ``||F|| < F_db`` (``ω = 0`` inside), then the input limits.
+
+    ``f_rep, p, force_out (B, N, 2)``, ``vw_out (B, N, 2)`` receives ``(v, ω)``; the other
+    arrays are ``(B, N)``.  Inputs may be strided views (e.g. ``x[..., :2]``, ``x[..., 2]``)."""
     b_n, n = theta.shape
-    for t in prange(b_n * n):
-        b = t // n
-        i = t % n
-        fx = force[b, i, 0]
-        fy = force[b, i, 1]
-        th = theta[b, i]
-        fn = math.sqrt(fx * fx + fy * fy)
-        act = fn >= deadband
-        thr = math.atan2(fy, fx)
-        al = _wrap(thr - th)
-        v = k * (fx * math.cos(th) + fy * math.sin(th))
-        thd = _wrap(thr - theta_r_prev[b, i]) / tc if valid_prev[b, i] else 0.0
-        w = k_omega * al + thd if act else 0.0
-        lo = 0.0 if v_nonneg else -v_max
-        v_out[b, i] = min(max(v, lo), v_max)
-        omega_out[b, i] = min(max(w, -omega_max), omega_max)
-        theta_r_out[b, i] = thr
-        alpha_out[b, i] = al
-        active_out[b, i] = act
+    lo = 0.0 if v_nonneg else -v_max
+    pox = p_o[0]
+    poy = p_o[1]
+    for b in prange(b_n):
+        for i in range(n):
+            fx = k_a * (pox - p[b, i, 0]) + f_rep[b, i, 0]
+            fy = k_a * (poy - p[b, i, 1]) + f_rep[b, i, 1]
+            th = theta[b, i]
+            fn = math.sqrt(fx * fx + fy * fy)
+            act = fn >= deadband
+            thr = math.atan2(fy, fx)
+            al = _wrap(thr - th)
+            v = k * (fx * math.cos(th) + fy * math.sin(th))
+            thd = _wrap(thr - theta_r_prev[b, i]) / tc if valid_prev[b, i] else 0.0
+            w = k_omega * al + thd if act else 0.0
+            force_out[b, i, 0] = fx
+            force_out[b, i, 1] = fy
+            vw_out[b, i, 0] = min(max(v, lo), v_max)
+            vw_out[b, i, 1] = min(max(w, -omega_max), omega_max)
+            theta_r_out[b, i] = thr
+            alpha_out[b, i] = al
+            active_out[b, i] = act
 
 
 @njit(parallel=True, **_OPTS)
@@ -691,67 +699,96 @@ def unicycle_rk4(x, vw, dist, h, n_sub, out):
 
     Since ``ω`` is held, the stage headings are ``θ``, ``θ + hω/2`` (twice) and ``θ + hω``: their
     cosines and sines come from those of ``θ`` by rotation (angle addition), with one
-    ``sin``/``cos`` of ``θ`` per control period and one of ``hω/2`` and ``hω``; equal to the
-    NumPy stages to rounding (tested to 1e-12)."""
+    ``sin``/``cos`` of ``θ`` and one of ``hω/2`` per control period (``hω`` by the double-angle
+    formulas); equal to the NumPy stages to rounding (tested to 1e-12)."""
     b_n, n, _ = x.shape
-    for t in prange(b_n * n):
-        b = t // n
-        i = t % n
-        px = x[b, i, 0]
-        py = x[b, i, 1]
-        th = x[b, i, 2]
-        v = vw[b, i, 0]
-        w = vw[b, i, 1]
-        dx = dist[b, i, 0]
-        dy = dist[b, i, 1]
-        c1 = math.cos(th)
-        s1 = math.sin(th)
-        ch = math.cos(0.5 * h * w)
-        sh = math.sin(0.5 * h * w)
-        cf = math.cos(h * w)
-        sf = math.sin(h * w)
-        for _ in range(n_sub):
-            c2 = c1 * ch - s1 * sh
-            s2 = s1 * ch + c1 * sh
-            c4 = c1 * cf - s1 * sf
-            s4 = s1 * cf + c1 * sf
-            px = px + (h / 6.0) * (v * (c1 + 4.0 * c2 + c4) + 6.0 * dx)
-            py = py + (h / 6.0) * (v * (s1 + 4.0 * s2 + s4) + 6.0 * dy)
-            th = th + (h / 6.0) * (w + 2.0 * w + 2.0 * w + w)
-            c1 = c4
-            s1 = s4
-        out[b, i, 0] = px
-        out[b, i, 1] = py
-        out[b, i, 2] = th
+    for b in prange(b_n):
+        for i in range(n):
+            px = x[b, i, 0]
+            py = x[b, i, 1]
+            th = x[b, i, 2]
+            v = vw[b, i, 0]
+            w = vw[b, i, 1]
+            dx = dist[b, i, 0]
+            dy = dist[b, i, 1]
+            c1 = math.cos(th)
+            s1 = math.sin(th)
+            ch = math.cos(0.5 * h * w)
+            sh = math.sin(0.5 * h * w)
+            cf = (ch - sh) * (ch + sh)
+            sf = 2.0 * sh * ch
+            for _ in range(n_sub):
+                c2 = c1 * ch - s1 * sh
+                s2 = s1 * ch + c1 * sh
+                c4 = c1 * cf - s1 * sf
+                s4 = s1 * cf + c1 * sf
+                px = px + (h / 6.0) * (v * (c1 + 4.0 * c2 + c4) + 6.0 * dx)
+                py = py + (h / 6.0) * (v * (s1 + 4.0 * s2 + s4) + 6.0 * dy)
+                th = th + (h / 6.0) * (w + 2.0 * w + 2.0 * w + w)
+                c1 = c4
+                s1 = s4
+            out[b, i, 0] = px
+            out[b, i, 1] = py
+            out[b, i, 2] = th
 
 
 # ============================================================================== small swarms
 # Batches of many small swarms (Monte-Carlo: B = 1000 seeds x N = 20): a cell grid per member
 # costs more than it saves, so these kernels loop over all pairs of each member, in parallel
 # over members, with the arithmetic of the NumPy all-pairs backend.
+SMALL_TABLE = 32
+"""Schedules with at most this many edges find the segment by counting ``edges < d`` (branch
+free, so the pair loop vectorises); longer tables use the look-up table of :func:`_eta`."""
+
+
+@njit(inline="always", **_OPTS)
+def _eta_count(d, edges, a, b):
+    """``η(d)`` for ``d ≤ d_0`` with the segment ``k = #{edges < d}`` (which is
+    ``np.searchsorted(edges, d, "left")``), by counting: for short tables."""
+    k = 0
+    for e in range(edges.size):
+        k += edges[e] < d
+    k = min(k, edges.size - 1)  # only for d > d_0, whose weight is discarded
+    return a[k] + b[k] * d
+
+
 @njit(parallel=True, **_OPTS)
 def _repulsion_allpairs(p, edges, a, b, lut, inv_bw, d0, out):
+    """All pairs of each member; per row ``i`` first the weights ``w_ij = η f / d`` of every
+    ``j > i`` (a branch-free loop), then ``±w_ij (p_i - p_j)`` into both UAVs (Newton's third
+    law).  ``p`` may be a strided view."""
     bn, n, dim = p.shape
     inv_d0 = 1.0 / d0
+    short = edges.size <= SMALL_TABLE
     for m in prange(bn):
+        q = np.empty((dim, n))
+        f = np.zeros((dim, n))
+        wd = np.empty(n)
         for i in range(n):
             for c in range(dim):
-                out[m, i, c] = 0.0
+                q[c, i] = p[m, i, c]
         for i in range(n):
             for j in range(i + 1, n):
                 d2 = 0.0
                 for c in range(dim):
-                    dc = p[m, i, c] - p[m, j, c]
+                    dc = q[c, i] - q[c, j]
                     d2 += dc * dc
                 d = math.sqrt(d2)
-                if d > d0:
-                    continue
                 inv = 1.0 / d
-                w = _eta(d, edges, a, b, lut, inv_bw) * (inv - inv_d0) * (inv * inv * inv)
-                for c in range(dim):
-                    f = w * (p[m, i, c] - p[m, j, c])
-                    out[m, i, c] += f
-                    out[m, j, c] -= f
+                eta = _eta_count(d, edges, a, b) if short else _eta(d, edges, a, b, lut, inv_bw)
+                w = eta * (inv - inv_d0) * (inv * inv * inv)
+                wd[j] = 0.0 if d > d0 else w
+            for c in range(dim):
+                qi = q[c, i]
+                acc = 0.0
+                for j in range(i + 1, n):
+                    g = wd[j] * (qi - q[c, j])
+                    acc += g
+                    f[c, j] -= g
+                f[c, i] += acc
+        for i in range(n):
+            for c in range(dim):
+                out[m, i, c] = f[c, i]
 
 
 @njit(parallel=True, **_OPTS)
@@ -778,6 +815,8 @@ def _stats_allpairs(p, d0, count, total):
 
 @njit(parallel=True, **_OPTS)
 def _min_allpairs(p, out):
+    """``sqrt(min d²)`` per member, which is ``min d`` exactly (``sqrt`` is monotone and correctly
+    rounded); NaN if any distance is NaN.  ``p`` may be a strided view."""
     bn, n, dim = p.shape
     for m in prange(bn):
         best = np.inf
@@ -788,19 +827,24 @@ def _min_allpairs(p, out):
                 for c in range(dim):
                     dc = p[m, i, c] - p[m, j, c]
                     d2 += dc * dc
-                d = math.sqrt(d2)
-                if d != d:
-                    bad = True
-                elif d < best:
-                    best = d
-        out[m] = np.nan if bad else best
+                bad |= d2 != d2
+                best = min(best, d2)
+        out[m] = np.nan if bad else math.sqrt(best)
+
+
+def _as_batch_view(p: Array) -> tuple[Array, tuple[int, ...]]:
+    """``p`` as ``(B, N, dim)`` without copying where a view will do (the all-pairs kernels
+    take strided arrays, so ``x[..., :2]`` is read in place)."""
+    p = np.asarray(p, dtype=np.float64)
+    lead = p.shape[:-2]
+    return p.reshape((int(np.prod(lead)), *p.shape[-2:])), lead
 
 
 def repulsion_allpairs(p: Array, edges: Array, a: Array, b: Array) -> Array:
     """Net repulsion of every UAV, all pairs per batch member, compiled (same sums as the NumPy
     ``allpairs`` backend up to rounding); for batches of small swarms."""
-    pb, _lead = _as_batch(p)
-    out = np.empty_like(pb)
+    pb, _lead = _as_batch_view(p)
+    out = np.empty(pb.shape)
     lut, inv_bw = schedule_lut(edges)
     _repulsion_allpairs(pb, np.asarray(edges, np.float64), np.asarray(a, np.float64),
                         np.asarray(b, np.float64), lut, inv_bw, float(edges[-1]), out)
@@ -820,7 +864,7 @@ def neighbour_stats_allpairs(p: Array, d0: float) -> tuple[Array, Array]:
 
 def min_distance_allpairs(p: Array) -> Array:
     """Exact ``min_{i<j} d_ij`` per member by all pairs, compiled (``inf`` if ``N < 2``)."""
-    pb, lead = _as_batch(p)
+    pb, lead = _as_batch_view(p)
     out = np.empty(pb.shape[0])
     _min_allpairs(pb, out)
     return out.reshape(lead)

@@ -111,9 +111,9 @@ class ClusterController:
         """One control sample: returns ``((v, ω), new_state, signals)``."""
         if self.form == "G":
             return self._step_g(state, p, theta)
-        force = self._force(p)
         if self.form == "P" and self.theta_rate == "previous" and self.field.is_large(p):
-            return self._step_p_fused(state, force, theta)
+            return self._step_p_fused(state, p, theta)
+        force = self._force(p)
         fnorm = np.linalg.norm(force, axis=-1)
         active = fnorm >= self.force_deadband
         theta_r = np.arctan2(force[..., 1], force[..., 0])
@@ -132,22 +132,27 @@ class ClusterController:
         signals = {"force": force, "alpha_r": alpha_r, "v_cmd": v, "omega_cmd": omega}
         return np.stack([v, omega], axis=-1), new, signals
 
-    def _step_p_fused(self, state: dict[str, Array], force: Array, theta: Array
+    def _step_p_fused(self, state: dict[str, Array], p: Array, theta: Array
                       ) -> tuple[Array, dict[str, Array], dict[str, Any]]:
-        """The form-P step above as one compiled kernel (:func:`kernels.cluster_step_p`): same
-        equations, used on the large-swarm path (tested equal to the NumPy code)."""
+        """The form-P step above as one compiled kernel (:func:`kernels.cluster_step_p`, which
+        also adds the attraction to the repulsion): same equations, used on the large-swarm path
+        (tested equal to the NumPy code)."""
         from uavswarm import kernels
 
+        f_rep = self.field.repulsion(p)
         shape = theta.shape
-        v, omega, theta_r, alpha_r = (np.empty(shape) for _ in range(4))
+        theta_r, alpha_r = np.empty(shape), np.empty(shape)
         active = np.empty(shape, dtype=bool)
-        kernels.cluster_step_p(np.ascontiguousarray(force), np.ascontiguousarray(theta),
-                               state["theta_r"], state["valid"], self.k, self.k_omega,
+        force = np.empty(p.shape)
+        vw = np.empty((*shape, 2))
+        kernels.cluster_step_p(f_rep, p, np.asarray(self.p_o, np.float64), float(self.k_a),
+                               theta, state["theta_r"], state["valid"], self.k, self.k_omega,
                                self.v_max, self.omega_max, self.v_nonneg, self.force_deadband,
-                               self.Tc, v, omega, theta_r, alpha_r, active)
+                               self.Tc, force, vw, theta_r, alpha_r, active)
+        v = vw[..., 0]
         new = {"theta_r": theta_r, "valid": active, "v": v}
-        signals = {"force": force, "alpha_r": alpha_r, "v_cmd": v, "omega_cmd": omega}
-        return np.stack([v, omega], axis=-1), new, signals
+        signals = {"force": force, "alpha_r": alpha_r, "v_cmd": v, "omega_cmd": vw[..., 1]}
+        return vw, new, signals
 
     def _step_g(self, state: dict[str, Array], p: Array, theta: Array
                 ) -> tuple[Array, dict[str, Array], dict[str, Any]]:
