@@ -123,6 +123,20 @@ def test_gust_and_wind_and_noise_are_seeded():
     assert not np.array_equal(r1.x, r3.x)
 
 
+def test_noise_needs_one_stream_per_member_and_none_without_noise():
+    x0 = np.zeros((2, 2, 4))
+    x0[:, 1, 0] = 5.0
+    step = _hold_step(lambda t: np.zeros(2))
+    with pytest.raises(ValueError, match="one random stream per batch member: got 1 for 2"):
+        _run(step, x0, disturbance=Disturbance(input_noise_std=0.05))
+    with pytest.raises(ValueError, match="got 0 for 2"):
+        _run(step, x0, disturbance=Disturbance(position_noise_std=0.01), rngs=[])
+    quiet = _run(step, x0, disturbance=Disturbance(wind=(0.1, 0.0)), rngs=[])
+    assert Disturbance(input_noise_std=(0.0, 0.1)).is_random
+    assert not Disturbance(wind=(0.1, 0.0)).is_random
+    np.testing.assert_allclose(quiet.x[:, -1, :, 2], 0.1, rtol=1e-12)
+
+
 def test_unicycle_plant_positions_and_velocities():
     plant = Unicycle()
     x = np.array([[[1.0, 2.0, np.pi / 2]]])

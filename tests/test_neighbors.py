@@ -23,7 +23,8 @@ SETTINGS = settings(max_examples=40, deadline=None,
 
 SCHEDULES = [("fixed", {}), ("continuous", {}), ("segmented", {"rule": "A"}),
              ("segmented", {"rule": "B"}), ("segmented", {"rule": "C"}),
-             ("segmented", {"rule": "D"}), ("segmented", {"table": [(3.0, 2.0), (7.5, 0.5)]})]
+             ("segmented", {"rule": "D"}), ("segmented", {"table": [(3.0, 2.0), (7.5, 0.5)]}),
+             ("segmented", {"n": 60})]  # 61 edges: the look-up-table path of the kernels
 
 
 def _layout(kind: str, rng: np.random.Generator, b: int, n: int, dim: int, d0: float

@@ -13,7 +13,7 @@ Events: the minimum pairwise distance is checked at every control sample and a v
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -66,6 +66,12 @@ class Disturbance:
     input_noise_std: float | tuple[float, ...] = 0.0
     gusts: tuple[Gust, ...] = ()
     position_noise_std: float = 0.0
+
+    @property
+    def is_random(self) -> bool:
+        """True if the run draws from its disturbance streams (input or position noise)."""
+        return bool(np.any(np.asarray(self.input_noise_std, float) > 0)
+                    or self.position_noise_std > 0)
 
 
 class MemoryRecorder:
@@ -168,7 +174,7 @@ def apply_gust(plant: Any, x: Array, g: Gust, dim: int) -> Array:
 
 
 def simulate(plant: Any, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: float, n_sub: int,
-             n_steps: int, rngs: list[np.random.Generator], disturbance: Disturbance,
+             n_steps: int, rngs: Sequence[np.random.Generator], disturbance: Disturbance,
              min_distance: Callable[[Array], Array], d_s: float, record_every: int = 1,
              pre_sample: Callable[[int, float, Array, dict], tuple[Array, dict]] | None = None,
              progress: Callable[[int], None] | None = None,
@@ -176,10 +182,15 @@ def simulate(plant: Any, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: float
     """Run ``n_steps`` control periods from ``x0`` (``(B, N, n_x)``) and record every
     ``record_every``-th sample plus the last one (into ``recorder``; default: in memory).
 
-    ``pre_sample(k, t, x, ctrl_state) -> (x, ctrl_state)`` runs before each sample (stage
-    switches and hand-offs).  Raises :class:`SimulationError` on a non-finite state.
+    ``rngs``: one disturbance stream per batch member, drawn from only if
+    ``disturbance.is_random`` (may be empty otherwise).  ``pre_sample(k, t, x, ctrl_state) ->
+    (x, ctrl_state)`` runs before each sample (stage switches and hand-offs).  Raises
+    :class:`SimulationError` on a non-finite state.
     """
     b, n, _ = x0.shape
+    if disturbance.is_random and len(rngs) != b:
+        raise ValueError(f"the disturbance has noise, so simulate needs one random stream per "
+                         f"batch member: got {len(rngs)} for {b}")
     dim = plant.dim
     h = Tc / n_sub
     x = np.array(x0, dtype=float)

@@ -65,10 +65,13 @@ def pair_field_of(cfg: Scenario) -> PairField:
     return PairField(schedule_of(cfg), backend=cfg.field.backend)
 
 
-def seed_streams(seed: int) -> tuple[np.random.Generator, np.random.Generator]:
-    """Independent streams for the initial state and the disturbances of one run."""
+def seed_streams(seed: int, disturbance: bool = True
+                 ) -> tuple[np.random.Generator, np.random.Generator | None]:
+    """Independent streams for the initial state and the disturbances of one run (the second is
+    ``None`` with ``disturbance=False``: a run without noise never draws from it, and making a
+    generator costs about as much as a 20-UAV initial state)."""
     a, b = np.random.SeedSequence(seed).spawn(2)
-    return np.random.default_rng(a), np.random.default_rng(b)
+    return np.random.default_rng(a), np.random.default_rng(b) if disturbance else None
 
 
 def spaced_uniform(rng: np.random.Generator, n: int, center: Array, side: float,
@@ -196,16 +199,18 @@ def run_scenario(cfg: Scenario, seeds: list[int] | None = None,
     ``output.keep_every``-th recorded sample stays in memory (``run.result``, used for the
     summary metrics and plots)."""
     seeds = [cfg.seed] if seeds is None else list(seeds)
-    streams = [seed_streams(s) for s in seeds]
+    disturbance = disturbance_of(cfg, cfg.stage)
+    noisy = disturbance.is_random
+    streams = [seed_streams(s, noisy) for s in seeds]
     ics = [initial_conditions(cfg, init) for init, _ in streams]
-    rngs = [dist for _, dist in streams]
+    rngs = [dist for _, dist in streams if dist is not None]
     p0 = np.stack([ic["p"] for ic in ics])
     v0 = np.stack([ic["v"] for ic in ics])
     th0 = np.stack([ic["theta"] for ic in ics])
     field = pair_field_of(cfg)
     b = len(seeds)
     common = dict(Tc=cfg.time.Tc, n_sub=cfg.time.n_sub, n_steps=cfg.n_steps, rngs=rngs,
-                  disturbance=disturbance_of(cfg, cfg.stage), min_distance=field.min_distance,
+                  disturbance=disturbance, min_distance=field.min_distance,
                   d_s=cfg.field.d_s, record_every=cfg.time.record_every, progress=progress,
                   recorder=None if stream_to is None else
                   StreamRecorder(stream_to, keep_every=cfg.output.keep_every))
