@@ -189,6 +189,25 @@ def test_schedule_lut_matches_searchsorted() -> None:
         np.testing.assert_array_equal(got, sch(d))
 
 
+@pytest.mark.parametrize("backend", ["allpairs", "celllist", "compiled_allpairs"])
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_non_finite_member_gets_nan_forces_on_every_backend(backend: str, bad: float) -> None:
+    """A member holding a non-finite position: all its forces NaN, its minimum distance NaN;
+    the other members untouched (equal to the NumPy backend)."""
+    for sch in (make_schedule("segmented"), make_schedule("segmented", n=60)):
+        p = np.random.default_rng(3).uniform(-10, 10, (3, 20, 2))
+        p[1, 3, 0] = bad
+        field = PairField(sch, backend=backend)
+        with np.errstate(invalid="ignore"):
+            f = field.repulsion(p)
+            dmin = field.min_distance(p)
+        assert np.isnan(f[1]).all()
+        clean = p[[0, 2]]
+        np.testing.assert_allclose(f[[0, 2]], ALL.repulsion(clean, sch), rtol=1e-12,
+                                   atol=1e-12)
+        assert np.isnan(dmin[1]) and np.isfinite(dmin[[0, 2]]).all()
+
+
 def test_auto_backend_choice() -> None:
     assert choose_backend(AUTO_CELLLIST_N) == "allpairs"
     assert choose_backend(AUTO_CELLLIST_N + 1) == "celllist"

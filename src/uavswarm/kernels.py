@@ -23,8 +23,9 @@ Pair predicate, identical to the all-pairs backend
     ``d_ij ≤ d_0``; ``η`` by the same segment rule as ``np.searchsorted(edges, d, "left")``; the
     weight ``η(d) f(d) / d`` with ``f = (1/d - 1/d_0)/d²`` in the same operation order.  Pair
     sets are therefore bit-identical; net forces agree to summation-order rounding.  Non-finite
-    positions send the whole batch member to one cell (exact brute force), so NaNs propagate as
-    they do in the all-pairs backend.
+    positions send the whole batch member to one cell (exact brute force, nothing is lost or
+    out of bounds); what such a member's forces are is then backend-specific, so
+    :meth:`uavswarm.neighbors.PairField.repulsion` marks every force of that member NaN.
 """
 
 from __future__ import annotations
@@ -233,9 +234,8 @@ def _eta(d, edges, a, b, lut, inv_bw):
     ``np.searchsorted(edges, d, "left")`` (``edges[k-1] < d ≤ edges[k]``): a look-up table on a
     grid finer than the narrowest segment gives the start, a short exact walk the answer."""
     m = edges.size
-    t = int(d * inv_bw)
-    if t >= lut.size:
-        t = lut.size - 1
+    u = d * inv_bw
+    t = int(u) if u < lut.size else lut.size - 1  # NaN and inf land on the last entry
     k = lut[t]
     while k > 0 and edges[k - 1] >= d:
         k -= 1

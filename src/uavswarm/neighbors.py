@@ -135,16 +135,22 @@ class PairField:
         return choose_backend(p.shape[-2], self.backend, batch) in COMPILED
 
     def repulsion(self, p: Array) -> Array:
-        """``Σ_j η(d_ij) f(d_ij) n_ij`` for every UAV, ``(B, N, dim)``."""
-        return self._backend(p.shape).repulsion(p, self.schedule)
+        """``Σ_j η(d_ij) f(d_ij) n_ij`` for every UAV, ``(B, N, dim)``; NaN on every UAV of a
+        batch member that holds a non-finite position (whatever the backend)."""
+        f = self._backend(p.shape).repulsion(p, self.schedule)
+        bad = ~np.isfinite(p).all(axis=(-1, -2))
+        return np.where(bad[..., None, None], np.nan, f) if bad.any() else f
 
     def neighbour_stats(self, p: Array) -> tuple[Array, Array]:
         """``(|R_i|, c_i)``: size and centroid of each repelling set (``c_i = p_i`` if empty)."""
         return self._backend(p.shape).neighbour_stats(p, self.d0)
 
     def min_distance(self, p: Array) -> Array:
-        """``min_{i<j} d_ij`` per batch member, ``(B,)``."""
-        return self._backend(p.shape).min_distance(p)
+        """``min_{i<j} d_ij`` per batch member, ``(B,)``; NaN for a member that holds a
+        non-finite position (whatever the backend)."""
+        dmin = self._backend(p.shape).min_distance(p)
+        bad = ~np.isfinite(p).all(axis=(-1, -2))
+        return np.where(bad, np.nan, dmin) if bad.any() else dmin
 
 
 AUTO_CELLLIST_N = 64
