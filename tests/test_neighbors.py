@@ -14,7 +14,14 @@ from uavswarm import kernels
 from uavswarm.control.cluster import ClusterController
 from uavswarm.fields import make_schedule, pair_repulsion
 from uavswarm.models import rk4_step, unicycle_rhs
-from uavswarm.neighbors import AUTO_CELLLIST_N, PairField, backends, choose_backend, neighbour_pairs
+from uavswarm.neighbors import (
+    AUTO_CELLLIST_N,
+    PairField,
+    backends,
+    choose_backend,
+    neighbour_pairs,
+    non_finite_members,
+)
 
 ALL = backends["allpairs"]
 CELL = backends["celllist"]
@@ -197,15 +204,21 @@ def test_non_finite_member_gets_nan_forces_on_every_backend(backend: str, bad: f
     for sch in (make_schedule("segmented"), make_schedule("segmented", n=60)):
         p = np.random.default_rng(3).uniform(-10, 10, (3, 20, 2))
         p[1, 3, 0] = bad
-        field = PairField(sch, backend=backend)
         with np.errstate(invalid="ignore"):
-            f = field.repulsion(p)
-            dmin = field.min_distance(p)
+            f = backends[backend].repulsion(p, sch)
+            dmin = backends[backend].min_distance(p)
         assert np.isnan(f[1]).all()
         clean = p[[0, 2]]
         np.testing.assert_allclose(f[[0, 2]], ALL.repulsion(clean, sch), rtol=1e-12,
                                    atol=1e-12)
         assert np.isnan(dmin[1]) and np.isfinite(dmin[[0, 2]]).all()
+
+
+def test_non_finite_members_mask() -> None:
+    big = np.full((2, 3, 2), 1e308)  # the quick sum overflows: the exact check answers
+    assert non_finite_members(big) is None and non_finite_members(np.zeros((2, 3, 2))) is None
+    big[1, 0, 0] = -np.inf
+    np.testing.assert_array_equal(non_finite_members(big), [False, True])
 
 
 def test_auto_backend_choice() -> None:

@@ -22,10 +22,9 @@ Pair predicate, identical to the all-pairs backend
     ``d_ij = sqrt(Σ_k (p_ik - p_jk)²)`` (summed in axis order, as NumPy does) and
     ``d_ij ≤ d_0``; ``η`` by the same segment rule as ``np.searchsorted(edges, d, "left")``; the
     weight ``η(d) f(d) / d`` with ``f = (1/d - 1/d_0)/d²`` in the same operation order.  Pair
-    sets are therefore bit-identical; net forces agree to summation-order rounding.  Non-finite
-    positions send the whole batch member to one cell (exact brute force, nothing is lost or
-    out of bounds); what such a member's forces are is then backend-specific, so
-    :meth:`uavswarm.neighbors.PairField.repulsion` marks every force of that member NaN.
+    sets are therefore bit-identical; net forces agree to summation-order rounding.  A batch
+    member holding a non-finite position is binned into one cell (nothing is lost or out of
+    bounds) and gets NaN forces on every UAV and a NaN minimum distance, as in every backend.
 """
 
 from __future__ import annotations
@@ -549,6 +548,9 @@ def repulsion_celllist(p: Array, edges: Array, a: Array, b: Array) -> Array:
         else:
             _repulsion_cells_3d(keys, ps, ncell, cb, clo, chi, REACH, *tab)
         _unsort_vec(order, out_s, out)
+    finite = np.empty(bn, dtype=np.bool_)
+    _extent(pb, finite, np.empty(bn))
+    out[~finite] = np.nan
     return out.reshape(p.shape)
 
 
@@ -773,9 +775,14 @@ def _repulsion_allpairs(p, edges, a, b, lut, inv_bw, d0, out):
         q = np.empty((dim, n))
         f = np.zeros((dim, n))
         wd = np.empty(n)
+        finite = True
         for i in range(n):
             for c in range(dim):
                 q[c, i] = p[m, i, c]
+                finite &= math.isfinite(q[c, i])
+        if not finite:
+            out[m] = np.nan
+            continue
         for i in range(n):
             for j in range(i + 1, n):
                 d2 = 0.0
@@ -808,9 +815,14 @@ def _repulsion_allpairs_2d(p, edges, a, b, lut, inv_bw, d0, out):
         fx = np.zeros(n)
         fy = np.zeros(n)
         wd = np.empty(n)
+        finite = True
         for i in range(n):
             px[i] = p[m, i, 0]
             py[i] = p[m, i, 1]
+            finite &= math.isfinite(px[i]) and math.isfinite(py[i])
+        if not finite:
+            out[m] = np.nan
+            continue
         for i in range(n):
             xi = px[i]
             yi = py[i]
@@ -860,18 +872,20 @@ def _stats_allpairs(p, d0, count, total):
 @njit(parallel=True, **_OPTS)
 def _min_allpairs(p, out):
     """``sqrt(min d²)`` per member, which is ``min d`` exactly (``sqrt`` is monotone and correctly
-    rounded); NaN if any distance is NaN.  ``p`` may be a strided view."""
+    rounded); NaN if any position is non-finite.  ``p`` may be a strided view."""
     bn, n, dim = p.shape
     for m in prange(bn):
         best = np.inf
         bad = False
+        for i in range(n):
+            for c in range(dim):
+                bad |= not math.isfinite(p[m, i, c])
         for i in range(n):
             for j in range(i + 1, n):
                 d2 = 0.0
                 for c in range(dim):
                     dc = p[m, i, c] - p[m, j, c]
                     d2 += dc * dc
-                bad |= d2 != d2
                 best = min(best, d2)
         out[m] = np.nan if bad else math.sqrt(best)
 
@@ -910,6 +924,8 @@ def neighbour_stats_allpairs(p: Array, d0: float) -> tuple[Array, Array]:
 def min_distance_allpairs(p: Array) -> Array:
     """Exact ``min_{i<j} d_ij`` per member by all pairs, compiled (``inf`` if ``N < 2``)."""
     pb, lead = _as_batch_view(p)
+    if pb.shape[1] < 2:
+        return np.full(lead, np.inf)
     out = np.empty(pb.shape[0])
     _min_allpairs(pb, out)
     return out.reshape(lead)

@@ -7,8 +7,9 @@ exact NumPy over all pairs (O(N²) memory and time, best for small N).  The ``ce
 (:mod:`uavswarm.kernels`, numba, parallel) bins each batch member on a grid anchored at the
 bounding box of its current positions and sorts the UAVs by cell (CSR, no per-cell capacity): O(N)
 memory, O(N · neighbours) time, correct for any positions.  Both give bit-identical pair sets and
-forces equal to summation-order rounding (property-tested in ``tests/test_neighbors.py``).  Other
-backends register in :data:`backends` and must do the same.
+forces equal to summation-order rounding (property-tested in ``tests/test_neighbors.py``).  A batch
+member holding a non-finite position gets NaN forces on every UAV and (if ``N ≥ 2``) a NaN minimum
+distance, on every backend.  Other backends register in :data:`backends` and must do the same.
 """
 
 from __future__ import annotations
@@ -36,6 +37,23 @@ class Backend:
 backends: Registry[Backend] = Registry("neighbour backend")
 
 
+def non_finite_members(p: Array) -> Array | None:
+    """``(B,)`` mask of the batch members of ``p (B, N, dim)`` that hold a non-finite position,
+    or ``None`` if there are none (the common case, found from one sum: a finite sum of finite
+    values; an overflowing sum falls through to the exact check)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        if np.isfinite(np.sum(p)):
+            return None
+    bad = ~np.isfinite(p).all(axis=(-1, -2))
+    return bad if bad.any() else None
+
+
+def _allpairs_repulsion(p: Array, schedule: PiecewiseAffine) -> Array:
+    f = repulsion(p, schedule)
+    bad = non_finite_members(p)
+    return f if bad is None else np.where(bad[..., None, None], np.nan, f)
+
+
 def _allpairs_stats(p: Array, d0: float) -> tuple[Array, Array]:
     _, d = pair_geometry(p)
     m = d <= d0
@@ -49,10 +67,12 @@ def _allpairs_min_distance(p: Array) -> Array:
     if p.shape[-2] < 2:
         return np.full(p.shape[:-2], np.inf)
     _, d = pair_geometry(p)
-    return d.min(axis=(-1, -2))
+    dmin = d.min(axis=(-1, -2))
+    bad = non_finite_members(p)
+    return dmin if bad is None else np.where(bad, np.nan, dmin)
 
 
-backends.register("allpairs", Backend(repulsion, _allpairs_stats,
+backends.register("allpairs", Backend(_allpairs_repulsion, _allpairs_stats,
                                       _allpairs_min_distance))
 
 
@@ -137,9 +157,7 @@ class PairField:
     def repulsion(self, p: Array) -> Array:
         """``Σ_j η(d_ij) f(d_ij) n_ij`` for every UAV, ``(B, N, dim)``; NaN on every UAV of a
         batch member that holds a non-finite position (whatever the backend)."""
-        f = self._backend(p.shape).repulsion(p, self.schedule)
-        bad = ~np.isfinite(p).all(axis=(-1, -2))
-        return np.where(bad[..., None, None], np.nan, f) if bad.any() else f
+        return self._backend(p.shape).repulsion(p, self.schedule)
 
     def neighbour_stats(self, p: Array) -> tuple[Array, Array]:
         """``(|R_i|, c_i)``: size and centroid of each repelling set (``c_i = p_i`` if empty)."""
@@ -148,9 +166,7 @@ class PairField:
     def min_distance(self, p: Array) -> Array:
         """``min_{i<j} d_ij`` per batch member, ``(B,)``; NaN for a member that holds a
         non-finite position (whatever the backend)."""
-        dmin = self._backend(p.shape).min_distance(p)
-        bad = ~np.isfinite(p).all(axis=(-1, -2))
-        return np.where(bad, np.nan, dmin) if bad.any() else dmin
+        return self._backend(p.shape).min_distance(p)
 
 
 AUTO_CELLLIST_N = 64
