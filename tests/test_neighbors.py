@@ -215,8 +215,8 @@ def test_non_finite_member_gets_nan_forces_on_every_backend(backend: str, bad: f
 
 
 def test_non_finite_members_mask() -> None:
-    big = np.full((2, 3, 2), 1e308)  # the quick sum overflows: the exact check answers
-    assert non_finite_members(big) is None and non_finite_members(np.zeros((2, 3, 2))) is None
+    big = np.full((2, 3, 2), 1e308)  # huge but finite
+    assert not non_finite_members(big).any() and not non_finite_members(np.zeros((2, 3, 2))).any()
     big[1, 0, 0] = -np.inf
     np.testing.assert_array_equal(non_finite_members(big), [False, True])
 

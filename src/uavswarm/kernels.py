@@ -524,10 +524,18 @@ def _unsort_scalar(order, sorted_vals, out):
 
 
 # ============================================================================== Python drivers
-def _as_batch(p: Array) -> tuple[Array, tuple[int, ...]]:
+def _as_batch_view(p: Array) -> tuple[Array, tuple[int, ...]]:
+    """``p`` as ``(B, N, dim)`` without copying where a view will do (the all-pairs kernels
+    take strided arrays, so ``x[..., :2]`` is read in place)."""
     p = np.asarray(p, dtype=np.float64)
     lead = p.shape[:-2]
-    return np.ascontiguousarray(p.reshape((int(np.prod(lead)), *p.shape[-2:]))), lead
+    return p.reshape((int(np.prod(lead)), *p.shape[-2:])), lead
+
+
+def _as_batch(p: Array) -> tuple[Array, tuple[int, ...]]:
+    """``p`` as a C-contiguous ``(B, N, dim)`` array (the cell-list kernels)."""
+    pb, lead = _as_batch_view(p)
+    return np.ascontiguousarray(pb), lead
 
 
 def repulsion_celllist(p: Array, edges: Array, a: Array, b: Array) -> Array:
@@ -888,14 +896,6 @@ def _min_allpairs(p, out):
                     d2 += dc * dc
                 best = min(best, d2)
         out[m] = np.nan if bad else math.sqrt(best)
-
-
-def _as_batch_view(p: Array) -> tuple[Array, tuple[int, ...]]:
-    """``p`` as ``(B, N, dim)`` without copying where a view will do (the all-pairs kernels
-    take strided arrays, so ``x[..., :2]`` is read in place)."""
-    p = np.asarray(p, dtype=np.float64)
-    lead = p.shape[:-2]
-    return p.reshape((int(np.prod(lead)), *p.shape[-2:])), lead
 
 
 def repulsion_allpairs(p: Array, edges: Array, a: Array, b: Array) -> Array:

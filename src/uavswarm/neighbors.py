@@ -37,21 +37,13 @@ class Backend:
 backends: Registry[Backend] = Registry("neighbour backend")
 
 
-def non_finite_members(p: Array) -> Array | None:
-    """``(B,)`` mask of the batch members of ``p (B, N, dim)`` that hold a non-finite position,
-    or ``None`` if there are none (the common case, found from one sum: a finite sum of finite
-    values; an overflowing sum falls through to the exact check)."""
-    with np.errstate(over="ignore", invalid="ignore"):
-        if np.isfinite(np.sum(p)):
-            return None
-    bad = ~np.isfinite(p).all(axis=(-1, -2))
-    return bad if bad.any() else None
+def non_finite_members(p: Array) -> Array:
+    """``(B,)`` mask of the batch members of ``p (B, N, dim)`` that hold a non-finite position."""
+    return ~np.isfinite(p).all(axis=(-1, -2))
 
 
 def _allpairs_repulsion(p: Array, schedule: PiecewiseAffine) -> Array:
-    f = repulsion(p, schedule)
-    bad = non_finite_members(p)
-    return f if bad is None else np.where(bad[..., None, None], np.nan, f)
+    return np.where(non_finite_members(p)[..., None, None], np.nan, repulsion(p, schedule))
 
 
 def _allpairs_stats(p: Array, d0: float) -> tuple[Array, Array]:
@@ -67,9 +59,7 @@ def _allpairs_min_distance(p: Array) -> Array:
     if p.shape[-2] < 2:
         return np.full(p.shape[:-2], np.inf)
     _, d = pair_geometry(p)
-    dmin = d.min(axis=(-1, -2))
-    bad = non_finite_members(p)
-    return dmin if bad is None else np.where(bad, np.nan, dmin)
+    return np.where(non_finite_members(p), np.nan, d.min(axis=(-1, -2)))
 
 
 backends.register("allpairs", Backend(_allpairs_repulsion, _allpairs_stats,
