@@ -6,7 +6,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: mission test test-slow test-all lint bench bench-quick figures compare clean
+.PHONY: mission test test-slow test-all lint bench bench-quick bench-extra figures compare clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -c 'import sys; sys.exit(sys.version_info < (3, 11) and "uavswarm needs Python >= 3.11")'
@@ -35,6 +35,16 @@ bench: $(STAMP)
 
 bench-quick: $(STAMP)
 	$(BIN)/python -m benchmarks.run_all --quick --out bench-results
+
+# The optional VMAS peer of the Monte-Carlo benchmark: torch 2.13.0 first (CPU build), then vmas,
+# so vmas's own `torch` requirement is already met and pip never fetches a CUDA build.
+# Where no CPU wheel of torch 2.13.0 is on the pip path, pass its index:
+#   make bench-extra TORCH_INDEX="--index-url https://download.pytorch.org/whl/cpu"
+TORCH_INDEX ?=
+bench-extra: $(STAMP)
+	$(BIN)/python -m pip install --quiet "torch==2.13.0" $(TORCH_INDEX)
+	$(BIN)/python -c 'import sys, torch; sys.exit(torch.version.cuda and "torch is a CUDA build: reinstall it with TORCH_INDEX=... (see the Makefile)")'
+	$(BIN)/python -m pip install --quiet -e ".[bench]"
 
 clean:
 	rm -rf out bench-results .pytest_cache .ruff_cache
