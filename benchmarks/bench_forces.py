@@ -14,7 +14,7 @@ from benchmarks.common import DENSITIES, jittered_lattice, print_table, timeit
 from uavswarm.control.cluster import ClusterController
 from uavswarm.fields import make_schedule
 from uavswarm.models import Unicycle
-from uavswarm.neighbors import PairField, choose_backend
+from uavswarm.neighbors import PairField
 
 TC, N_SUB = 0.05, 4
 
@@ -65,7 +65,7 @@ def run(quick: bool = False) -> dict[str, Any]:
             assert step_err < 1e-9 and dm1[0] == dm3, (step_err, dm1, dm3)
             rows.append({
                 "density": dens, "spacing_m": spacing, "N": n,
-                "backend": choose_backend(n), "pairs": pairs, "neighbours_mean": 2 * pairs / n,
+                "backend": field.backend_for(p), "pairs": pairs, "neighbours_mean": 2 * pairs / n,
                 "force_ms": 1e3 * t_force["wall_s"], "force_cpu_ms": 1e3 * t_force["cpu_s"],
                 "force_ref_ms": 1e3 * t_force_ref["wall_s"],
                 "force_ratio": t_force_ref["wall_s"] / t_force["wall_s"],

@@ -12,7 +12,7 @@ import argparse
 import time
 from pathlib import Path
 
-from benchmarks import bench_forces, bench_memory, bench_montecarlo
+from benchmarks import bench_backends, bench_forces, bench_memory, bench_montecarlo
 from benchmarks.common import machine, write_json
 
 
@@ -65,6 +65,8 @@ def main(argv: list[str] | None = None) -> None:
     write_json(args.out, "montecarlo", {"machine": info, "quick": args.quick, **mc})
     mem = bench_memory.run(args.quick)
     write_json(args.out, "memory", {"machine": info, "quick": args.quick, **mem})
+    choice = bench_backends.run(args.quick)
+    write_json(args.out, "backends", {"machine": info, "quick": args.quick, **choice})
     plot = args.plot or (args.out / "bench-scaling.png" if args.quick
                          else Path("docs/img/bench-scaling.png"))
     plot_scaling(forces, plot)
@@ -72,7 +74,7 @@ def main(argv: list[str] | None = None) -> None:
     info_end = machine()
     write_json(args.out, "summary", {"machine": info, "load_avg_end": info_end["load_avg_1_5_15"],
                                      "seconds": total, "quick": args.quick, "plot": str(plot)})
-    print(f"wrote {args.out}/{{forces,montecarlo,memory,summary}}.json and {plot} "
+    print(f"wrote {args.out}/{{forces,montecarlo,memory,backends,summary}}.json and {plot} "
           f"in {total:.1f} s (load at end {info_end['load_avg_1_5_15']})")
 
 

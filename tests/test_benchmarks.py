@@ -33,3 +33,7 @@ def test_quick_benchmarks_run_and_check_themselves(tmp_path: Path) -> None:
     assert mc["loop_s_extrapolated"] > mc["batched_s"][auto]
     mem = json.loads((out / "memory.json").read_text())
     assert mem["table"] and (tmp_path / "scaling.png").stat().st_size > 0
+    choice = json.loads((out / "backends.json").read_text())
+    assert choice["rows"] and all(r["force_rel_err"] < 1e-9 for r in choice["rows"])
+    # the auto choice is always one of the timed backends, timed no faster than the fastest
+    assert all(1.0 <= r["regret"] < float("inf") for r in choice["rows"])

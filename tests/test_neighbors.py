@@ -15,12 +15,13 @@ from uavswarm.control.cluster import ClusterController
 from uavswarm.fields import make_schedule, pair_repulsion
 from uavswarm.models import rk4_step, unicycle_rhs
 from uavswarm.neighbors import (
-    AUTO_CELLLIST_N,
     PairField,
+    backend_cost_ms,
     backends,
     choose_backend,
     neighbour_pairs,
     non_finite_members,
+    window_fraction,
 )
 
 ALL = backends["allpairs"]
@@ -222,15 +223,47 @@ def test_non_finite_members_mask() -> None:
 
 
 def test_auto_backend_choice() -> None:
-    assert choose_backend(AUTO_CELLLIST_N) == "allpairs"
-    assert choose_backend(AUTO_CELLLIST_N + 1) == "celllist"
     assert choose_backend(10, "celllist") == "celllist"
-    assert choose_backend(20, batch=1) == "allpairs"
+    assert choose_backend(20) == "allpairs"  # B·N² ≤ AUTO_NUMPY_WORK
+    assert choose_backend(50) == "allpairs"
+    assert choose_backend(20, batch=8) == "compiled_allpairs"
     assert choose_backend(20, batch=1000) == "compiled_allpairs"
-    assert choose_backend(200, batch=1000) == "celllist"
+    assert choose_backend(200) == "compiled_allpairs"  # one swarm of 200: below the grid's cost
+    assert choose_backend(800, batch=64) == "celllist"
+    assert choose_backend(100_000) == "celllist"
     field = PairField(make_schedule("segmented"))
-    p = np.random.default_rng(2).uniform(0, 300, (1, AUTO_CELLLIST_N + 50, 2))
+    p = np.random.default_rng(2).uniform(0, 300, (1, 1000, 2))
+    assert field.backend_for(p) == "celllist"
     np.testing.assert_allclose(field.repulsion(p), ALL.repulsion(p, field.schedule), atol=1e-10)
+
+
+def test_auto_backend_depends_on_the_cutoff() -> None:
+    """The same 8 × 300 UAVs: spread over 20 cutoffs the grid prunes and wins; packed inside one
+    cutoff every pair is a candidate and all pairs win (the cost model's crossover)."""
+    sch = make_schedule("segmented")
+    rng = np.random.default_rng(3)
+    spread = rng.uniform(0, 20 * sch.d0, (8, 300, 2))
+    packed = rng.uniform(0, 0.7 * sch.d0, (8, 300, 2))
+    assert window_fraction(packed, sch.d0) == 1.0
+    assert window_fraction(spread, sch.d0) == pytest.approx((2.5 / 20) ** 2, rel=0.05)
+    assert choose_backend(300, batch=8, p=spread, cutoff=sch.d0) == "celllist"
+    assert choose_backend(300, batch=8, p=packed, cutoff=sch.d0) == "compiled_allpairs"
+    # a larger cutoff makes the spread swarm all-pairs too
+    assert choose_backend(300, batch=8, p=spread, cutoff=20 * sch.d0) == "compiled_allpairs"
+    field = PairField(sch)
+    for p in (spread, packed):
+        np.testing.assert_allclose(field.repulsion(p), ALL.repulsion(p, sch), atol=1e-9)
+
+
+def test_window_fraction_edge_cases() -> None:
+    line = np.zeros((1, 1000, 2))
+    line[0, :, 0] = 2.5 * np.arange(1000)  # zero extent across: that axis does not prune
+    assert window_fraction(line, 14.3) == pytest.approx(2.5 * 14.3 / (2.5 * 999))
+    bad = np.zeros((2, 5, 2))
+    bad[1, 0, 0] = np.nan
+    assert window_fraction(bad, 14.3) == 1.0
+    with pytest.raises(ValueError, match="cost model"):
+        backend_cost_ms("allpairs", 10)
 
 
 @pytest.mark.parametrize("v_nonneg", [False, True])

@@ -130,9 +130,13 @@ class PairField:
     schedule: PiecewiseAffine
     backend: str = "auto"
 
-    def _backend(self, shape: tuple[int, ...]) -> Backend:
-        batch = int(np.prod(shape[:-2])) if len(shape) > 2 else 1
-        return backends[choose_backend(shape[-2], self.backend, batch)]
+    def _backend(self, p: Array) -> Backend:
+        return backends[self.backend_for(p)]
+
+    def backend_for(self, p: Array) -> str:
+        """The backend name the field uses for positions ``p (..., N, dim)``."""
+        batch = int(np.prod(p.shape[:-2])) if p.ndim > 2 else 1
+        return choose_backend(p.shape[-2], self.backend, batch, p, self.d0)
 
     @property
     def d0(self) -> float:
@@ -141,47 +145,103 @@ class PairField:
     def is_large(self, p: Array) -> bool:
         """True where the swarm ``p`` runs on a compiled backend; the controllers then use
         their fused kernels too."""
-        batch = int(np.prod(p.shape[:-2])) if p.ndim > 2 else 1
-        return choose_backend(p.shape[-2], self.backend, batch) in COMPILED
+        return self.backend_for(p) in COMPILED
 
     def repulsion(self, p: Array) -> Array:
         """``Σ_j η(d_ij) f(d_ij) n_ij`` for every UAV, ``(B, N, dim)``; NaN on every UAV of a
         batch member that holds a non-finite position (whatever the backend)."""
-        return self._backend(p.shape).repulsion(p, self.schedule)
+        return self._backend(p).repulsion(p, self.schedule)
 
     def neighbour_stats(self, p: Array) -> tuple[Array, Array]:
         """``(|R_i|, c_i)``: size and centroid of each repelling set (``c_i = p_i`` if empty)."""
-        return self._backend(p.shape).neighbour_stats(p, self.d0)
+        return self._backend(p).neighbour_stats(p, self.d0)
 
     def min_distance(self, p: Array) -> Array:
         """``min_{i<j} d_ij`` per batch member, ``(B,)``; NaN for a member that holds a
         non-finite position (whatever the backend)."""
-        return self._backend(p.shape).min_distance(p)
+        return self._backend(p).min_distance(p)
 
 
-AUTO_CELLLIST_N = 64
-"""Above this many agents ``backend="auto"`` uses the cell list.  Measured (docs/performance.md,
-one swarm, d_0 = 14.3, 2-core machine): repulsion all-pairs / cell list = 0.12 / 0.29 ms at
-N = 20, 0.26 / 0.19 ms at N = 50, 0.73 / 0.23 ms at N = 100, 22 / 0.5 ms at N = 400."""
+AUTO_NUMPY_WORK = 2_500
+"""Up to this many pair slots ``B·N²`` (one swarm of 50 UAVs) ``backend="auto"`` uses NumPy
+``allpairs``: below it NumPy's arrays cost less than a compiled call (benchmarks/bench_backends.py:
+one swarm of 20, NumPy 0.10-0.12 ms against 0.17-0.32 ms compiled; of 50, a tie; 8 swarms of 20,
+NumPy 0.32-0.42 ms against 0.23-0.35 ms)."""
 
-AUTO_CELLLIST_WORK = 100_000
-"""At or below :data:`AUTO_CELLLIST_N` agents, a batch holding more than this many pair slots
-``B·N²`` (a 1000-seed batch of 20 UAVs) runs on ``compiled_allpairs``: one numba call over all
-members, all pairs of each, instead of ``(B, N, N, 2)`` NumPy arrays or a cell grid per member
-(benchmarks/bench_montecarlo.py)."""
+WINDOW_CELLS = 5
+"""Cells per axis of the cell list's stencil (cell side ``d_0/2``)."""
+
+DEFAULT_WINDOW_UAVS = 200
+"""UAVs in a window at the paper's settled spacing (2.5 m): ``(2.5 · 14.3)² / 2.5²`` ≈ 204."""
+
+COST_MODEL = {"c_f": 0.20, "a": 5.9e-6, "l_f": 1.19, "l_0": 1.28e-4, "l_1": 6.6e-6}
+"""Constants of :func:`backend_cost_ms` [ms]: least-squares fit (relative error) to the 69
+cases of ``python -m benchmarks.bench_backends`` on a 2-core machine (B = 1, 8, 64;
+N = 20-1600; paper, sparse and compact swarms): ``a`` per ordered pair slot per thread,
+``l_0``, ``l_1`` per UAV and per UAV·window member per thread, ``c_f``, ``l_f`` fixed costs of
+the two calls.  rms error of the fit: 22 % (compiled), 20 % (cell list)."""
 
 COMPILED = ("celllist", "compiled_allpairs")
 
 
-def choose_backend(n: int, backend: str = "auto", batch: int = 1) -> str:
-    """The backend ``backend="auto"`` picks for ``batch`` swarms of ``n`` UAVs: ``celllist``
-    above :data:`AUTO_CELLLIST_N` UAVs, ``compiled_allpairs`` for batches of small swarms above
-    :data:`AUTO_CELLLIST_WORK` pair slots, else NumPy ``allpairs``; any other name is returned
-    as given."""
+def window_fraction(p: Array, cutoff: float) -> float:
+    """Mean over the batch members of ``Π_axis min(1, 2.5 d_0 / extent_axis)``: the share of a
+    member's UAVs inside one UAV's cell-list window (a 5-cell stencil of side ``d_0/2`` per
+    axis), for UAVs spread evenly over their bounding box.  1 when the cutoff spans the swarm
+    (every pair is a candidate and a grid cannot prune); 1 for a member with a non-finite
+    position."""
+    extent = np.ptp(p.reshape(-1, *p.shape[-2:]), axis=-2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        share = np.minimum(1.0, WINDOW_CELLS * 0.5 * cutoff / extent)
+    share = np.where(np.isfinite(extent), share, 1.0)
+    return float(np.prod(share, axis=-1).mean())
+
+
+def backend_cost_ms(name: str, n: int, batch: int = 1, window: float = 1.0,
+                    threads: int = 2) -> float:
+    """Modelled milliseconds of one repulsion plus one minimum distance (what the engine asks
+    per control sample) on a compiled backend, for ``batch`` swarms of ``n`` UAVs:
+
+    * ``compiled_allpairs``: ``c_f + a · B N² / min(B, T)`` (parallel over the members);
+    * ``celllist``: ``l_f + B N (l_0 + l_1 k_w) / T`` with ``k_w = N · window`` the UAVs in a
+      window (:func:`window_fraction`), so the cutoff enters through ``k_w``;
+
+    ``T`` threads; constants in :data:`COST_MODEL`, fitted to ``benchmarks/bench_backends.py``.
+    """
+    c = COST_MODEL
+    if name == "compiled_allpairs":
+        return c["c_f"] + c["a"] * batch * n * n / min(batch, threads)
+    if name == "celllist":
+        return c["l_f"] + batch * n * (c["l_0"] + c["l_1"] * n * window) / threads
+    raise ValueError(f"no cost model for backend {name!r}; use 'compiled_allpairs' or 'celllist'")
+
+
+def choose_backend(n: int, backend: str = "auto", batch: int = 1, p: Array | None = None,
+                   cutoff: float | None = None) -> str:
+    """The backend ``backend="auto"`` picks for ``batch`` swarms of ``n`` UAVs (any other name
+    is returned as given): NumPy ``allpairs`` up to :data:`AUTO_NUMPY_WORK` pair slots
+    ``B·N²``; above, the compiled backend of lower :func:`backend_cost_ms`.  The cell list's
+    cost depends on the cutoff through the UAVs in a window; given the positions ``p`` and the
+    ``cutoff`` it is estimated (:func:`window_fraction`), else taken at its worst (the cutoff
+    spans the swarm) or best (an empty window) whichever decides, else from the paper density
+    (:data:`DEFAULT_WINDOW_UAVS` UAVs per window)."""
     if backend != "auto":
         return backend
-    if n > AUTO_CELLLIST_N:
-        return "celllist"
-    if n > 1 and batch * n * n > AUTO_CELLLIST_WORK:
+    if n < 2 or batch * n * n <= AUTO_NUMPY_WORK:
+        return "allpairs"
+    threads = _threads()
+    c_ap = backend_cost_ms("compiled_allpairs", n, batch, threads=threads)
+    if c_ap <= backend_cost_ms("celllist", n, batch, 0.0, threads):
         return "compiled_allpairs"
-    return "allpairs"
+    if c_ap > backend_cost_ms("celllist", n, batch, 1.0, threads):
+        return "celllist"
+    window = (window_fraction(p, cutoff) if p is not None and cutoff is not None
+              else min(1.0, DEFAULT_WINDOW_UAVS / n))
+    c_cl = backend_cost_ms("celllist", n, batch, window, threads)
+    return "compiled_allpairs" if c_ap <= c_cl else "celllist"
+
+
+def _threads() -> int:
+    import numba
+
+    return int(numba.get_num_threads())
