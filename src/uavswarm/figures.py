@@ -633,7 +633,9 @@ def regime_maps(client: Any, out: Path, prof: Profile) -> dict[str, Any]:
             # reaching: a seed whose law never enters the band counts as infinitely slow
             ra_ = np.where(np.isfinite(ra), ra, np.inf)
             rb_ = np.where(np.isfinite(rb), rb, np.inf)
-            slow = np.where(np.isfinite(ra_), rb_ / ra_ - 1, np.where(np.isfinite(rb_), -1, 0))
+            with np.errstate(invalid="ignore", divide="ignore"):  # inf/inf: the other branch
+                slow = np.where(np.isfinite(ra_), rb_ / ra_ - 1,
+                                np.where(np.isfinite(rb_), -1, 0))
             reach[i, j] = float(np.mean(slow))
             holds[i, j] = (np.isfinite(r["hi"]) and r["hi"] < THRESHOLDS["claim1_tv_ratio"]
                            and reach[i, j] <= THRESHOLDS["claim1_reach_slowdown"])
