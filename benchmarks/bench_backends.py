@@ -66,17 +66,20 @@ def run(quick: bool = False) -> dict[str, Any]:
                 "regret": times.get(auto, np.nan) / times[best],
             })
     cols = ["density", "B", "N", "extent/d0", "allpairs ms", "compiled_allpairs ms",
-            "celllist ms", "fastest", "auto", "t_auto / t_best"]
+            "celllist ms", "fastest", "auto", "t_auto / t_best", "t_auto − t_best ms"]
     table = [[r["density"], r["B"], r["N"], r["extent_over_d0"], r.get("allpairs_ms", np.nan),
-              r["compiled_allpairs_ms"], r["celllist_ms"], r["best"], r["auto"], r["regret"]]
-             for r in rows]
+              r["compiled_allpairs_ms"], r["celllist_ms"], r["best"], r["auto"], r["regret"],
+              r[f"{r['auto']}_ms"] - r[f"{r['best']}_ms"]] for r in rows]
     print_table("Benchmark 4: neighbour backend per control sample (repulsion + min distance)",
                 cols, table)
     regrets = np.array([r["regret"] for r in rows])
+    loss = np.array([t[-1] for t in table])
     print(f"auto is the fastest backend in {int(np.sum(regrets == 1.0))}/{len(rows)} cases; "
-          f"median regret {np.median(regrets):.3f}, worst {regrets.max():.3f}")
+          f"median regret {np.median(regrets):.3f}, worst {regrets.max():.3f}; "
+          f"largest loss {loss.max():.3f} ms per control sample")
     return {"columns": cols, "table": table, "rows": rows,
-            "median_regret": float(np.median(regrets)), "worst_regret": float(regrets.max())}
+            "median_regret": float(np.median(regrets)), "worst_regret": float(regrets.max()),
+            "worst_loss_ms": float(loss.max())}
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -61,12 +61,16 @@ def main(argv: list[str] | None = None) -> None:
     print(f"machine: {info['cpu']}, {info['cores']} cores, load {info['load_avg_1_5_15']}")
     forces = bench_forces.run(args.quick)
     write_json(args.out, "forces", {"machine": info, "quick": args.quick, **forces})
+    # right after the force benchmark, in steady state: after this process has sat idle (the
+    # memory benchmark's subprocess), numba's passive OpenMP threads wake ~10x faster for a few
+    # hundred calls (0.12 against 1.1 ms per repulsion + min distance of 20 UAVs, cell list),
+    # which a running simulation never sees
+    choice = bench_backends.run(args.quick)
+    write_json(args.out, "backends", {"machine": info, "quick": args.quick, **choice})
     mc = bench_montecarlo.run(args.quick)
     write_json(args.out, "montecarlo", {"machine": info, "quick": args.quick, **mc})
     mem = bench_memory.run(args.quick)
     write_json(args.out, "memory", {"machine": info, "quick": args.quick, **mem})
-    choice = bench_backends.run(args.quick)
-    write_json(args.out, "backends", {"machine": info, "quick": args.quick, **choice})
     plot = args.plot or (args.out / "bench-scaling.png" if args.quick
                          else Path("docs/img/bench-scaling.png"))
     plot_scaling(forces, plot)

@@ -6,6 +6,7 @@ import pytest
 from uavswarm import metrics
 from uavswarm.config import load_scenario
 from uavswarm.mission import run_scenario, spaced_uniform
+from uavswarm.neighbors import choose_backend
 from uavswarm.summary import summarize
 
 SEEDS = [0, 1, 2, 3]
@@ -45,9 +46,15 @@ def test_summary_has_the_issue_metrics(mission_runs):
 
 
 def test_batch_equals_single_runs(mission_runs):
+    """A member's result is bit-identical alone or in the batch on the same backend; ``auto``
+    may pick another backend for the lone member, which then agrees to rounding."""
     cfg, run = mission_runs
-    single = run_scenario(cfg, seeds=[SEEDS[2]])
+    backend = choose_backend(cfg.n_agents, "auto", len(SEEDS))
+    pinned = load_scenario(preset="paper-mission", overrides=[f"field.backend={backend}"])
+    single = run_scenario(pinned, seeds=[SEEDS[2]])
     np.testing.assert_array_equal(single.result.x[0], run.result.x[2])
+    alone = run_scenario(cfg, seeds=[SEEDS[2]])
+    np.testing.assert_allclose(alone.result.x[0], run.result.x[2], rtol=0, atol=1e-9)
 
 
 def test_same_config_and_seed_give_identical_arrays():

@@ -225,7 +225,7 @@ def test_non_finite_members_mask() -> None:
 def test_auto_backend_choice() -> None:
     assert choose_backend(10, "celllist") == "celllist"
     assert choose_backend(20) == "allpairs"  # B·N² ≤ AUTO_NUMPY_WORK
-    assert choose_backend(50) == "allpairs"
+    assert choose_backend(50) == "compiled_allpairs"
     assert choose_backend(20, batch=8) == "compiled_allpairs"
     assert choose_backend(20, batch=1000) == "compiled_allpairs"
     assert choose_backend(200) == "compiled_allpairs"  # one swarm of 200: below the grid's cost

@@ -162,11 +162,12 @@ class PairField:
         return self._backend(p).min_distance(p)
 
 
-AUTO_NUMPY_WORK = 2_500
-"""Up to this many pair slots ``B·N²`` (one swarm of 50 UAVs) ``backend="auto"`` uses NumPy
-``allpairs``: below it NumPy's arrays cost less than a compiled call (benchmarks/bench_backends.py:
-one swarm of 20, NumPy 0.10-0.12 ms against 0.17-0.32 ms compiled; of 50, a tie; 8 swarms of 20,
-NumPy 0.32-0.42 ms against 0.23-0.35 ms)."""
+AUTO_NUMPY_WORK = 1_000
+"""Up to this many pair slots ``B·N²`` (one swarm of 31 UAVs) ``backend="auto"`` uses NumPy
+``allpairs`` (benchmarks/bench_backends.py, one swarm of 20: NumPy 0.06-0.12 ms per control
+sample, compiled 0.03-0.3 ms depending on how fast the OpenMP threads wake; of 50: a tie in a
+fresh process, compiled 5x faster inside ``make bench``).  It keeps the paper's 20-UAV runs on
+the reference NumPy arithmetic."""
 
 WINDOW_CELLS = 5
 """Cells per axis of the cell list's stencil (cell side ``d_0/2``)."""
@@ -174,12 +175,14 @@ WINDOW_CELLS = 5
 DEFAULT_WINDOW_UAVS = 200
 """UAVs in a window at the paper's settled spacing (2.5 m): ``(2.5 · 14.3)² / 2.5²`` ≈ 204."""
 
-COST_MODEL = {"c_f": 0.20, "a": 5.9e-6, "l_f": 1.19, "l_0": 1.28e-4, "l_1": 6.6e-6}
-"""Constants of :func:`backend_cost_ms` [ms]: least-squares fit (relative error) to the 69
-cases of ``python -m benchmarks.bench_backends`` on a 2-core machine (B = 1, 8, 64;
-N = 20-1600; paper, sparse and compact swarms): ``a`` per ordered pair slot per thread,
-``l_0``, ``l_1`` per UAV and per UAV·window member per thread, ``c_f``, ``l_f`` fixed costs of
-the two calls.  rms error of the fit: 22 % (compiled), 20 % (cell list)."""
+COST_MODEL = {"c_f": 0.085, "a": 6.25e-6, "l_f": 0.41, "l_0": 2.55e-4, "l_1": 6.44e-6}
+"""Constants of :func:`backend_cost_ms` [ms]: least-squares fit (relative error) to two runs
+of the 69 cases of ``python -m benchmarks.bench_backends`` on a 2-core machine (B = 1, 8, 64;
+N = 20-1600; paper, sparse and compact swarms), one in a fresh process and one inside
+``make bench``: the per-call fixed cost of numba's parallel regions differs ~10x between the
+two (OpenMP threads waking from a passive wait), so the fixed costs ``c_f``, ``l_f`` are a
+compromise; ``a`` is per ordered pair slot per thread, ``l_0``, ``l_1`` per UAV and per UAV·window
+member per thread.  Refit on other hardware with the same benchmark."""
 
 COMPILED = ("celllist", "compiled_allpairs")
 
