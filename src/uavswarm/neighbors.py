@@ -10,6 +10,9 @@ memory, O(N · neighbours) time, correct for any positions.  Both give bit-ident
 forces equal to summation-order rounding (property-tested in ``tests/test_neighbors.py``).  A batch
 member holding a non-finite position gets NaN forces on every UAV and (if ``N ≥ 2``) a NaN minimum
 distance, on every backend.  Other backends register in :data:`backends` and must do the same.
+``backend="auto"`` (:func:`choose_backend`) picks by N, batch size and cutoff from a measured
+cost model; ``compiled_allpairs`` (numba, all pairs, parallel over the batch) serves batches of
+small swarms.
 """
 
 from __future__ import annotations
@@ -188,7 +191,7 @@ COMPILED = ("celllist", "compiled_allpairs")
 
 
 def window_fraction(p: Array, cutoff: float) -> float:
-    """Mean over the batch members of ``Π_axis min(1, 2.5 d_0 / extent_axis)``: the share of a
+    """Mean over the batch members of ``Π_axis min(1, 2.5 cutoff / extent_axis)``: the share of a
     member's UAVs inside one UAV's cell-list window (a 5-cell stencil of side ``d_0/2`` per
     axis), for UAVs spread evenly over their bounding box.  1 when the cutoff spans the swarm
     (every pair is a candidate and a grid cannot prune); 1 for a member with a non-finite
@@ -224,9 +227,10 @@ def choose_backend(n: int, backend: str = "auto", batch: int = 1, p: Array | Non
     """The backend ``backend="auto"`` picks for ``batch`` swarms of ``n`` UAVs (any other name
     is returned as given): NumPy ``allpairs`` up to :data:`AUTO_NUMPY_WORK` pair slots
     ``B·N²``; above, the compiled backend of lower :func:`backend_cost_ms`.  The cell list's
-    cost depends on the cutoff through the UAVs in a window; given the positions ``p`` and the
-    ``cutoff`` it is estimated (:func:`window_fraction`), else taken at its worst (the cutoff
-    spans the swarm) or best (an empty window) whichever decides, else from the paper density
+    cost depends on the cutoff through the UAVs in a window.  Where the two bounds (an empty
+    window; the whole swarm in the window) pick the same backend, the positions are not looked
+    at; otherwise the window is estimated from the positions ``p`` and the ``cutoff``
+    (:func:`window_fraction`), or without them from the paper density
     (:data:`DEFAULT_WINDOW_UAVS` UAVs per window)."""
     if backend != "auto":
         return backend
