@@ -5,7 +5,7 @@ import pytest
 
 from uavswarm import metrics
 from uavswarm.config import load_scenario
-from uavswarm.mission import run_scenario, spaced_uniform
+from uavswarm.mission import max_spaced_uniform, run_scenario, spaced_uniform
 from uavswarm.neighbors import choose_backend
 from uavswarm.summary import summarize
 
@@ -102,3 +102,11 @@ def test_spaced_uniform_respects_spacing_and_errors():
 
     with pytest.raises(ConfigError, match="min_spacing"):
         spaced_uniform(rng, 100, np.zeros(2), 5.0, 3.0)
+    # beyond the random-placement saturation it fails at once, naming the side that would do
+    with pytest.raises(ConfigError, match=r"saturates at 669 UAVs; raise initial.side to at "
+                                          r"least 1070 m"):
+        spaced_uniform(rng, 100_000, np.zeros(2), 60.0, 2.0)
+    # just below saturation it is allowed to try (and here succeeds)
+    assert max_spaced_uniform(2, 60.0, 3.0) == 307
+    p = spaced_uniform(rng, 200, np.zeros(2), 60.0, 3.0, max_rounds=2000)
+    assert metrics.min_pairwise_distance(p) >= 3.0

@@ -204,19 +204,23 @@ def clustering_metric(p: Array, **kw: object) -> Array:
     Scales with ``N⁻²``; compare across ``N`` with :func:`clustering_metric_mean`.  Returns
     ``(...)``; NaN for ``N < 2``, ``inf`` if all UAVs coincide.  ``kw`` go to
     :func:`pair_distance_sum`."""
-    d = pair_distance_sum(p, **kw)
-    n = np.shape(p)[-2]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(n >= 2, 1.0 / d, np.nan)
+    return clustering_metrics(p, **kw)[0]
 
 
 def clustering_metric_mean(p: Array, **kw: object) -> Array:
     """Normalised clustering metric (ours, MATH.md §4):
     ``C̄ = (N(N-1)/2) / Σ_{i<j} d_ij = 1 / mean_{i<j} d_ij``.  Returns ``(...)``."""
+    return clustering_metrics(p, **kw)[1]
+
+
+def clustering_metrics(p: Array, **kw: object) -> tuple[Array, Array]:
+    """``(C, C̄)`` of :func:`clustering_metric` and :func:`clustering_metric_mean` from one
+    :func:`pair_distance_sum` (the O(N²) part: ~5 s at N = 10⁵ on 2 cores)."""
     d = pair_distance_sum(p, **kw)
     n = np.shape(p)[-2]
     with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(n >= 2, 0.5 * n * (n - 1) / d, np.nan)
+        return (np.where(n >= 2, 1.0 / d, np.nan),
+                np.where(n >= 2, 0.5 * n * (n - 1) / d, np.nan))
 
 
 # --------------------------------------------------------------------------------------------

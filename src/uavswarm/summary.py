@@ -60,9 +60,10 @@ def _masked(x: Array, mask: Array) -> Array:
 def swarm_final(ctx: Context) -> dict[str, Array]:
     cfg = ctx.run.cfg
     pf = ctx.p[:, -1]
+    c_final, c_bar_final = M.clustering_metrics(pf)
     out = {
-        "final_C": M.clustering_metric(pf),
-        "final_C_bar": M.clustering_metric_mean(pf),
+        "final_C": c_final,
+        "final_C_bar": c_bar_final,
         "initial_C": M.clustering_metric(ctx.p[:, 0]),
         "final_mean_nn_distance": M.mean_nearest_neighbour_distance(pf),
         "final_cohesion_radius": M.cohesion_radius(pf),

@@ -21,6 +21,42 @@ from matplotlib.figure import Figure
 
 from uavswarm import metrics
 
+Array = np.ndarray
+
+
+MAX_PATHS = 400
+"""At most this many UAV paths are drawn (an even stride over the agents; start and end markers
+are drawn for every UAV): a Line2D per UAV made a 10⁵-UAV run's plots take minutes and GBs."""
+
+MAX_EXACT_CLUSTERING = 2000
+"""Above this many UAVs the ``C`` and ``C̄`` curves are estimated from a fixed random subset of
+this many UAVs (the mean pairwise distance of a uniform subset is unbiased for the mean over all
+pairs), and say so; the exact O(N²) sum takes ~5 s per recorded sample at N = 10⁵.  The values
+in ``metrics.json`` stay exact."""
+
+
+def _shown(n: int) -> Array:
+    """Indices of the UAVs whose paths are drawn."""
+    return np.unique(np.linspace(0, n - 1, min(n, MAX_PATHS)).round().astype(int))
+
+
+def pair_distance_sums(p: Array) -> tuple[Array, str]:
+    """``Σ_{i<j} d_ij`` of every snapshot of ``p (T, N, dim)`` -- exact up to
+    :data:`MAX_EXACT_CLUSTERING` UAVs, else ``N(N-1)/(m(m-1))`` times the sum over a fixed
+    random subset of ``m`` UAVs -- and a label suffix saying which."""
+    n = p.shape[-2]
+    if n <= MAX_EXACT_CLUSTERING:
+        return metrics.pair_distance_sum(p), ""
+    m = MAX_EXACT_CLUSTERING
+    idx = np.sort(np.random.default_rng(0).choice(n, m, replace=False))
+    scale = n * (n - 1) / (m * (m - 1))
+    return scale * metrics.pair_distance_sum(p[..., idx, :]), f" (estimated, {m} of {n} UAVs)"
+
+
+def _paths_title(n: int) -> str:
+    shown = len(_shown(n))
+    return f"N = {n}" if shown == n else f"N = {n}, {shown} paths drawn"
+
 
 def _one(ds: xr.Dataset) -> xr.Dataset:
     return ds.isel(seed=0) if "seed" in ds.dims else ds
@@ -49,10 +85,11 @@ def plot_trajectories(ds: xr.Dataset) -> Figure:
     fig, ax = plt.subplots(figsize=(7, 6))
     cmap = plt.get_cmap("viridis")
     n = p.shape[1]
-    for i in range(n):
+    for i in _shown(n):
         ax.plot(p[:, i, 0], p[:, i, 1], lw=0.8, color=cmap(i / max(n - 1, 1)))
-    ax.plot(p[0, :, 0], p[0, :, 1], "o", mfc="none", mec="k", ms=5, label="start")
-    ax.plot(p[-1, :, 0], p[-1, :, 1], "x", color="crimson", ms=5, label="end")
+    ms = 5 if n <= MAX_PATHS else 1
+    ax.plot(p[0, :, 0], p[0, :, 1], "o", mfc="none", mec="k", ms=ms, label="start")
+    ax.plot(p[-1, :, 0], p[-1, :, 1], "x", color="crimson", ms=ms, label="end")
     ts = _switch(ds)
     if ts is not None:
         k = int(np.searchsorted(ds["time"].values, ts))
@@ -65,7 +102,7 @@ def plot_trajectories(ds: xr.Dataset) -> Figure:
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_title(f"{cfg['name']}: N = {n}, {cfg['stage']}")
+    ax.set_title(f"{cfg['name']}: {_paths_title(n)}, {cfg['stage']}")
     ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
     return fig
@@ -76,10 +113,10 @@ def plot_clustering(ds: xr.Dataset) -> Figure:
     ds = _one(ds)
     p = ds["position"].values
     t = ds["time"].values
-    dsum = np.array([metrics.pair_distance_sum(pk) for pk in p])
+    dsum, how = pair_distance_sums(p)
     n = p.shape[1]
     fig, ax = plt.subplots(figsize=(7, 3.8))
-    ax.plot(t, 1.0 / dsum, color="tab:blue", label="$C = 1/\\sum d_{ij}$")
+    ax.plot(t, 1.0 / dsum, color="tab:blue", label="$C = 1/\\sum d_{ij}$" + how)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("C [1/m]", color="tab:blue")
     ax.set_yscale("log")
@@ -147,19 +184,20 @@ def plot_overview(ds: xr.Dataset) -> Figure:
     n = p.shape[1]
     fig, axs = plt.subplots(2, 2, figsize=(11, 8))
     ax = axs[0, 0]
-    for i in range(n):
+    for i in _shown(n):
         ax.plot(p[:, i, 0], p[:, i, 1], lw=0.7)
-    ax.plot(p[0, :, 0], p[0, :, 1], "o", mfc="none", mec="k", ms=4, label="start")
-    ax.plot(p[-1, :, 0], p[-1, :, 1], "x", color="crimson", ms=4, label="end")
+    ms = 4 if n <= MAX_PATHS else 1
+    ax.plot(p[0, :, 0], p[0, :, 1], "o", mfc="none", mec="k", ms=ms, label="start")
+    ax.plot(p[-1, :, 0], p[-1, :, 1], "x", color="crimson", ms=ms, label="end")
     ax.plot(*cfg["field"]["p_o"][:2], "*", color="gold", mec="k", ms=12, label="target")
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_title(f"paths (N = {n})")
+    ax.set_title(f"paths ({_paths_title(n)})")
     ax.legend(fontsize=7)
-    dsum = np.array([metrics.pair_distance_sum(pk) for pk in p])
+    dsum, how = pair_distance_sums(p)
     ax = axs[0, 1]
     ax.plot(t, n * (n - 1) / 2 / dsum)
     ax.set_yscale("log")
-    ax.set_title("$\\bar C$ = 1/mean $d_{ij}$ [1/m]")
+    ax.set_title("$\\bar C$ = 1/mean $d_{ij}$ [1/m]" + how)
     _mark_switch(ax, ds)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=7)
