@@ -16,7 +16,7 @@ from uavswarm.viz import plots
 def _dataset(n: int, t: int = 3) -> xr.Dataset:
     rng = np.random.default_rng(0)
     p = rng.uniform(-50, 50, (t, n, 2)) * np.linspace(1.0, 0.5, t)[:, None, None]
-    cfg = load_scenario(preset="paper-cluster", overrides=[f"n_agents={n}"])
+    cfg = load_scenario(preset="paper-cluster", overrides=[f"n_agents={n}", "initial.side=1000"])
     return xr.Dataset(
         {"position": (("time", "agent", "axis"), p),
          "min_distance": (("time",), metrics.nearest_neighbour_distance(p).min(axis=-1))},

@@ -34,9 +34,10 @@ name = "failing"
 seeds = 3
 [base]
 preset = "paper-cluster"
-set = ["n_agents=5", "time.duration=2"]
+set = ["n_agents=5", "time.duration=2", "initial.side=170"]
 [grid]
-# 5 UAVs cannot be placed 100 m apart in a 30 m square: the simulation raises
+# 5 UAVs 100 m apart in a 170 m square: below the random-placement bound, so the scenario
+# validates, but redrawing never finds a spacing: the simulation raises
 "initial.min_spacing" = [2.0, 100.0]
 [execution]
 retries = 1
@@ -225,6 +226,14 @@ def test_worker_env_pinned() -> None:
         env = client.run(lambda: {k: os.environ.get(k) for k in sw.THREAD_ENV})
     (vals,) = env.values()
     assert vals == sw.THREAD_ENV
+
+
+def test_impossible_case_rejected_before_running(tmp_path: Path) -> None:
+    """Beyond the random-placement bound a grid point fails validation, before anything runs."""
+    f = write(tmp_path, FAILING.replace("initial.side=170", "initial.side=30"))
+    with pytest.raises(sw.SweepError, match=r"case initial.min_spacing=100.0: cannot place 5 UAVs"
+                       r".* saturates at 1 UAVs; raise initial.side to at least 279 m"):
+        sw.load_sweep(f)
 
 
 def test_failing_case_recorded(tmp_path: Path) -> None:

@@ -16,6 +16,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from uavswarm.fields import schedules
+from uavswarm.placement import placement_error
 from uavswarm.reaching import reaching_laws
 
 
@@ -270,6 +271,9 @@ class Scenario(Strict):
                 raise ValueError(f"disturbance.gusts.{i}.agents must lie in [0, {self.n_agents})")
         if self.time.Tc * 2 > self.time.duration:
             raise ValueError("time.duration must cover at least two control periods")
+        msg = placement_error(self.n_agents, self.dim, self.initial.side, self.initial.min_spacing)
+        if msg is not None:
+            raise ValueError(msg)
         return self
 
     @property

@@ -9,7 +9,6 @@ stage selects which model moves it.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -26,6 +25,7 @@ from uavswarm.engine import Disturbance, Gust, SimResult, StreamRecorder, simula
 from uavswarm.fields import PiecewiseAffine, make_schedule
 from uavswarm.models import DoubleIntegrator, Unicycle, double_integrator_rhs, unicycle_rhs
 from uavswarm.neighbors import PairField
+from uavswarm.placement import placement_error
 
 Array = np.ndarray
 
@@ -75,43 +75,15 @@ def seed_streams(seed: int, disturbance: bool = True
     return np.random.default_rng(a), np.random.default_rng(b) if disturbance else None
 
 
-JAMMING_COVERAGE = {1: 0.7476, 2: 0.5472, 3: 0.3841}
-"""Saturation coverage of random sequential placement of hard rods, disks and spheres (Rényi's
-constant; Hinrichsen, Feder & Jøssang 1986; Talbot, Tarjus & Schaaf 1989): redrawing uniform
-points cannot pack balls of diameter ``min_spacing`` any denser."""
-
-
-def _ball_volume(dim: int, diameter: float) -> float:
-    return np.pi ** (dim / 2) / math.gamma(dim / 2 + 1) * (diameter / 2) ** dim
-
-
-def _side_for(n: int, dim: int, min_spacing: float) -> float:
-    """The side at which ``n`` points fill half the saturation coverage (redrawing then
-    converges in a few rounds)."""
-    cover = 0.5 * JAMMING_COVERAGE.get(dim, 0.3841)
-    return (n * _ball_volume(dim, min_spacing) / cover) ** (1 / dim) - min_spacing
-
-
-def max_spaced_uniform(dim: int, side: float, min_spacing: float) -> int:
-    """The most points :func:`spaced_uniform` could ever place: balls of diameter
-    ``min_spacing`` at the random-placement saturation coverage :data:`JAMMING_COVERAGE` of a
-    cube of side ``side + min_spacing`` (centres within ``side``)."""
-    cover = JAMMING_COVERAGE.get(dim, 0.3841)
-    return int(cover * (side + min_spacing) ** dim / _ball_volume(dim, min_spacing))
-
-
 def spaced_uniform(rng: np.random.Generator, n: int, center: Array, side: float,
                    min_spacing: float, max_rounds: int = 200) -> Array:
     """``n`` points uniform in a cube of side ``side`` about ``center``, redrawn until every
     pair is at least ``min_spacing`` apart.  Raises :class:`ConfigError` at once if ``n``
-    exceeds :func:`max_spaced_uniform` (no redrawing can succeed), else after ``max_rounds``."""
+    exceeds :func:`uavswarm.placement.max_spaced_uniform` (no redrawing can succeed), else
+    after ``max_rounds``."""
     dim = center.size
-    if min_spacing > 0 and n >= 2 and n > (cap := max_spaced_uniform(dim, side, min_spacing)):
-        raise ConfigError(
-            f"cannot place {n} UAVs {min_spacing} m apart in a {side} m square: random "
-            f"placement saturates at {cap} UAVs; raise initial.side to at least "
-            f"{_side_for(n, dim, min_spacing):.0f} m, lower initial.min_spacing or lower "
-            "n_agents")
+    if (msg := placement_error(n, dim, side, min_spacing)) is not None:
+        raise ConfigError(msg)
     p = center + side * (rng.random((n, dim)) - 0.5)
     if min_spacing <= 0 or n < 2:
         return p
