@@ -13,7 +13,14 @@ from hypothesis import strategies as st
 from uavswarm import kernels
 from uavswarm.control.cluster import ClusterController
 from uavswarm.fields import make_schedule, pair_repulsion
-from uavswarm.models import rk4_step, unicycle_rhs
+from uavswarm.mission import MissionPlant
+from uavswarm.models import (
+    COMPILED_PLANT_UAVS,
+    DoubleIntegrator,
+    double_integrator_rhs,
+    rk4_step,
+    unicycle_rhs,
+)
 from uavswarm.neighbors import (
     PairField,
     backend_cost_ms,
@@ -320,6 +327,44 @@ def test_fused_unicycle_rk4_matches_models() -> None:
     got_view = np.empty_like(x)
     kernels.unicycle_rk4(x, wide[..., :2], dist, 0.0125, 4, got_view)
     np.testing.assert_array_equal(got_view, got)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_compiled_double_integrator_rk4_matches_models(dim: int) -> None:
+    rng = np.random.default_rng(7)
+    x = rng.normal(size=(3, 50, 2 * dim))
+    a = rng.normal(size=(3, 50, dim))
+    d = 0.1 * rng.normal(size=(3, 50, dim))
+    want = x
+    for _ in range(4):
+        want = rk4_step(double_integrator_rhs, want, a, d, 0.0125)
+    got = np.empty_like(x)
+    kernels.double_integrator_rk4(x, a + d, 0.0125, 4, got)
+    np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-13)
+    big = DoubleIntegrator(dim)  # the plant switches to the kernel from COMPILED_PLANT_UAVS UAVs
+    xb = rng.normal(size=(2, COMPILED_PLANT_UAVS, 2 * dim))
+    ab, db = rng.normal(size=(2, 2, COMPILED_PLANT_UAVS, dim))
+    ref = xb
+    for _ in range(4):
+        ref = rk4_step(big.rhs, ref, ab, db, 0.0125)
+    np.testing.assert_allclose(big.substeps(xb, ab, db, 0.0125, 4), ref, rtol=1e-13, atol=1e-13)
+
+
+def test_compiled_mission_plant_matches_its_rhs() -> None:
+    """The hybrid plant's kernel, members in both stages, against RK4 on ``MissionPlant.rhs``."""
+    rng = np.random.default_rng(8)
+    b, n = 4, COMPILED_PLANT_UAVS // 2  # B·N above the kernel threshold
+    x = rng.normal(size=(b, n, 5))
+    u = (rng.normal(size=(b, n, 2)), rng.normal(size=(b, n, 2)), np.array([0, 1, 1, 0]))
+    d = 0.1 * rng.normal(size=(b, n, 4))
+    plant = MissionPlant()
+    want = x
+    for _ in range(4):
+        want = rk4_step(plant.rhs, want, u, d, 0.0125)
+    got = plant.substeps(x, u, d, 0.0125, 4)
+    np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-13)
+    np.testing.assert_array_equal(got[1:3, :, 2:4], x[1:3, :, 2:4])  # cluster: v states held
+    np.testing.assert_array_equal(got[[0, 3], :, 4], x[[0, 3], :, 4])  # cruise: θ held
 
 
 @SETTINGS

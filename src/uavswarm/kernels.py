@@ -701,6 +701,28 @@ def cluster_step_p(f_rep, p, p_o, k_a, theta, theta_r_prev, valid_prev, k, k_ome
             active_out[b, i] = act
 
 
+@njit(**_OPTS)
+def _unicycle_rk4_one(px, py, th, v, w, dx, dy, h, n_sub):  # pragma: no cover - compiled
+    """One UAV of :func:`unicycle_rk4`: ``n_sub`` RK4 steps, the stage headings by rotation."""
+    c1 = math.cos(th)
+    s1 = math.sin(th)
+    ch = math.cos(0.5 * h * w)
+    sh = math.sin(0.5 * h * w)
+    cf = (ch - sh) * (ch + sh)
+    sf = 2.0 * sh * ch
+    for _ in range(n_sub):
+        c2 = c1 * ch - s1 * sh
+        s2 = s1 * ch + c1 * sh
+        c4 = c1 * cf - s1 * sf
+        s4 = s1 * cf + c1 * sf
+        px = px + (h / 6.0) * (v * (c1 + 4.0 * c2 + c4) + 6.0 * dx)
+        py = py + (h / 6.0) * (v * (s1 + 4.0 * s2 + s4) + 6.0 * dy)
+        th = th + (h / 6.0) * (w + 2.0 * w + 2.0 * w + w)
+        c1 = c4
+        s1 = s4
+    return px, py, th
+
+
 @njit(parallel=True, **_OPTS)
 def unicycle_rk4(x, vw, dist, h, n_sub, out):
     """``n_sub`` classical RK4 steps of the unicycle ``ẋ = v cos θ + d_x``, ``ẏ = v sin θ + d_y``,
@@ -714,32 +736,93 @@ def unicycle_rk4(x, vw, dist, h, n_sub, out):
     b_n, n, _ = x.shape
     for b in prange(b_n):
         for i in range(n):
-            px = x[b, i, 0]
-            py = x[b, i, 1]
-            th = x[b, i, 2]
-            v = vw[b, i, 0]
-            w = vw[b, i, 1]
-            dx = dist[b, i, 0]
-            dy = dist[b, i, 1]
-            c1 = math.cos(th)
-            s1 = math.sin(th)
-            ch = math.cos(0.5 * h * w)
-            sh = math.sin(0.5 * h * w)
-            cf = (ch - sh) * (ch + sh)
-            sf = 2.0 * sh * ch
-            for _ in range(n_sub):
-                c2 = c1 * ch - s1 * sh
-                s2 = s1 * ch + c1 * sh
-                c4 = c1 * cf - s1 * sf
-                s4 = s1 * cf + c1 * sf
-                px = px + (h / 6.0) * (v * (c1 + 4.0 * c2 + c4) + 6.0 * dx)
-                py = py + (h / 6.0) * (v * (s1 + 4.0 * s2 + s4) + 6.0 * dy)
-                th = th + (h / 6.0) * (w + 2.0 * w + 2.0 * w + w)
-                c1 = c4
-                s1 = s4
-            out[b, i, 0] = px
-            out[b, i, 1] = py
-            out[b, i, 2] = th
+            out[b, i, 0], out[b, i, 1], out[b, i, 2] = _unicycle_rk4_one(
+                x[b, i, 0], x[b, i, 1], x[b, i, 2], vw[b, i, 0], vw[b, i, 1], dist[b, i, 0],
+                dist[b, i, 1], h, n_sub)
+
+
+@njit(**_OPTS)
+def _di_rk4(x, acc, b, i, dim, h, n_sub, out):  # pragma: no cover - compiled
+    """``n_sub`` RK4 steps of ``ṗ = v``, ``v̇ = acc`` for UAV ``(b, i)``: the stages of
+    :func:`uavswarm.models.rk4_step` (``k1 = (v, acc)``, ``k2 = k3 = (v + h acc/2, acc)``,
+    ``k4 = (v + h acc, acc)``), exact for this polynomial motion."""
+    for a in range(dim):
+        p = x[b, i, a]
+        v = x[b, i, dim + a]
+        ac = acc[b, i, a]
+        for _ in range(n_sub):
+            vh = v + (0.5 * h) * ac
+            p = p + (h / 6.0) * (v + 2.0 * vh + 2.0 * vh + (v + h * ac))
+            v = v + (h / 6.0) * (ac + 2.0 * ac + 2.0 * ac + ac)
+        out[b, i, a] = p
+        out[b, i, dim + a] = v
+
+
+@njit(parallel=True, **_OPTS)
+def double_integrator_rk4(x, acc, h, n_sub, out):
+    """``n_sub`` classical RK4 steps of the double integrator ``ṗ = v``, ``v̇ = a + d`` with the
+    total acceleration ``acc = a + d (B, N, dim)`` held; ``x (B, N, 2 dim)``.  The stages of
+    :func:`uavswarm.models.rk4_step` on :func:`double_integrator_rhs`, per UAV (to rounding)."""
+    b_n, n, dim = acc.shape
+    for b in prange(b_n):
+        for i in range(n):
+            _di_rk4(x, acc, b, i, dim, h, n_sub, out)
+
+
+@njit(parallel=True, **_OPTS)
+def mission_rk4(x, acc, vw, drift, cruise, h, n_sub, out):
+    """``n_sub`` RK4 steps of the hybrid mission plant ``[x, y, v_x, v_y, θ]``, ``x (B, N, 5)``:
+    members with ``cruise[b]`` move as the double integrator under ``acc (B, N, 2)`` (``θ``
+    held), the others as the unicycle under ``vw (B, N, 2)`` and ``drift (B, N, 2)`` (velocity
+    states held): :class:`uavswarm.mission.MissionPlant`'s ``rhs`` in RK4, to rounding."""
+    b_n, n, _ = x.shape
+    for b in prange(b_n):
+        for i in range(n):
+            if cruise[b]:
+                _di_rk4(x, acc, b, i, 2, h, n_sub, out)
+                out[b, i, 4] = x[b, i, 4]
+                continue
+            out[b, i, 0], out[b, i, 1], out[b, i, 4] = _unicycle_rk4_one(
+                x[b, i, 0], x[b, i, 1], x[b, i, 4], vw[b, i, 0], vw[b, i, 1], drift[b, i, 0],
+                drift[b, i, 1], h, n_sub)
+            out[b, i, 2] = x[b, i, 2]
+            out[b, i, 3] = x[b, i, 3]
+
+
+# reassoc/contract let the inner reduction vectorise; no 'nnan', so NaN still propagates
+_PDS_OPTS = {"cache": True, "nogil": True, "fastmath": {"reassoc", "contract"}}
+
+
+@njit(**_PDS_OPTS)
+def _pds_row(p, bi, i):  # pragma: no cover - compiled
+    n, dim = p.shape[1], p.shape[2]
+    s = 0.0
+    for j in range(i + 1, n):
+        d2 = 0.0
+        for a in range(dim):
+            x = p[bi, i, a] - p[bi, j, a]
+            d2 += x * x
+        s += math.sqrt(d2)
+    return s
+
+
+@njit(parallel=True, **_PDS_OPTS)
+def pair_distance_sums(p):
+    """``Σ_{i<j} d_ij`` of every member of ``p (B, N, dim)`` (:func:`uavswarm.metrics.
+    pair_distance_sum`'s numba backend): O(N) memory, rows ``k`` and ``N-1-k`` together per
+    parallel iteration (``N - 1`` pairs each, equal work)."""
+    nb, n = p.shape[0], p.shape[1]
+    out = np.zeros(nb)
+    half = (n + 1) // 2
+    for bi in range(nb):
+        acc = np.zeros(half)
+        for k in prange(half):
+            s = _pds_row(p, bi, k)
+            if n - 1 - k != k:
+                s += _pds_row(p, bi, n - 1 - k)
+            acc[k] = s
+        out[bi] = acc.sum()
+    return out
 
 
 # ============================================================================== small swarms

@@ -18,8 +18,6 @@ Snapshot metrics (``(..., N, dim) -> (...)``) are registered in :data:`metric_fu
 from __future__ import annotations
 
 import contextlib
-import functools
-import math
 import warnings
 from collections.abc import Callable, Iterator
 
@@ -130,42 +128,10 @@ def _pds_numpy(p: Array, chunk: int | None) -> Array:
     return total
 
 
-@functools.cache
 def _pds_numba_kernel() -> Callable[[Array], Array]:
-    import numba
+    from uavswarm.kernels import pair_distance_sums
 
-    # reassoc/contract let the inner reduction vectorise; no 'nnan', so NaN still propagates
-    flags = {"reassoc", "contract"}
-
-    @numba.njit(fastmath=flags)
-    def row(p: Array, bi: int, i: int) -> float:  # pragma: no cover - compiled
-        n, dim = p.shape[1], p.shape[2]
-        s = 0.0
-        for j in range(i + 1, n):
-            d2 = 0.0
-            for a in range(dim):
-                x = p[bi, i, a] - p[bi, j, a]
-                d2 += x * x
-            s += math.sqrt(d2)
-        return s
-
-    @numba.njit(parallel=True, fastmath=flags)
-    def kernel(p: Array) -> Array:  # pragma: no cover - compiled
-        nb, n = p.shape[0], p.shape[1]
-        out = np.zeros(nb)
-        half = (n + 1) // 2
-        for bi in range(nb):
-            acc = np.zeros(half)
-            # rows k and n-1-k together hold n-1 pairs: equal work per iteration
-            for k in numba.prange(half):
-                s = row(p, bi, k)
-                if n - 1 - k != k:
-                    s += row(p, bi, n - 1 - k)
-                acc[k] = s
-            out[bi] = acc.sum()
-        return out
-
-    return kernel
+    return pair_distance_sums
 
 
 def pair_distance_sum(p: Array, chunk: int | None = None, backend: str = "auto") -> Array:

@@ -23,7 +23,14 @@ from uavswarm.control.cluster import ClusterController, heading_vector
 from uavswarm.control.cruise import CruiseController
 from uavswarm.engine import Disturbance, Gust, SimResult, StreamRecorder, simulate
 from uavswarm.fields import PiecewiseAffine, make_schedule
-from uavswarm.models import DoubleIntegrator, Unicycle, double_integrator_rhs, unicycle_rhs
+from uavswarm.models import (
+    COMPILED_PLANT_UAVS,
+    DoubleIntegrator,
+    Unicycle,
+    double_integrator_rhs,
+    rk4_step,
+    unicycle_rhs,
+)
 from uavswarm.neighbors import PairField
 from uavswarm.placement import placement_error
 
@@ -53,6 +60,24 @@ class MissionPlant:
 
     def positions(self, x: Array) -> Array:
         return x[..., :2]
+
+    def substeps(self, x: Array, u: tuple[Array, Array, Array], d: Array, h: float,
+                 n_sub: int) -> Array:
+        """``n_sub`` RK4 steps with ``u``, ``d`` held; compiled (:func:`kernels.mission_rk4`,
+        the same stages per member's stage) for large swarms, NumPy otherwise."""
+        if x.shape[0] * x.shape[1] < COMPILED_PLANT_UAVS:
+            for _ in range(n_sub):
+                x = rk4_step(self.rhs, x, u, d, h)
+            return x
+        from uavswarm import kernels
+
+        a, vw, stage = u
+        out = np.empty_like(x)
+        kernels.mission_rk4(np.ascontiguousarray(x), np.asarray(a + d[..., :2], dtype=float),
+                            np.ascontiguousarray(vw, dtype=float),
+                            np.ascontiguousarray(d[..., 2:], dtype=float),
+                            np.ascontiguousarray(stage == 0), h, n_sub, out)
+        return out
 
 
 # ------------------------------------------------------------------------------ building blocks

@@ -18,6 +18,10 @@ import numpy as np
 
 Array = np.ndarray
 
+COMPILED_PLANT_UAVS = 4096
+"""From this many UAVs in a batch (``B·N``) the plants integrate with their compiled RK4
+kernels (:mod:`uavswarm.kernels`); below, the NumPy :func:`rk4_step` (the reference)."""
+
 
 def double_integrator_rhs(x: Array, a: Array, d: Array) -> Array:
     """Double integrator, Eq. (27), reconstructed [R-high]: ``ṗ = v``, ``v̇ = a_cmd + d``."""
@@ -78,6 +82,20 @@ class DoubleIntegrator:
     def velocities(self, x: Array, u: Array | None = None) -> Array:
         return x[..., self.dim:]
 
+    def substeps(self, x: Array, u: Array, d: Array, h: float, n_sub: int) -> Array:
+        """``n_sub`` RK4 steps with ``u``, ``d`` held; compiled
+        (:func:`kernels.double_integrator_rk4`, the same stages) for large swarms."""
+        if x.shape[0] * x.shape[1] < COMPILED_PLANT_UAVS:
+            for _ in range(n_sub):
+                x = rk4_step(self.rhs, x, u, d, h)
+            return x
+        from uavswarm import kernels
+
+        out = np.empty_like(x)
+        kernels.double_integrator_rk4(np.ascontiguousarray(x), np.asarray(u + d, dtype=float),
+                                      h, n_sub, out)
+        return out
+
 
 @dataclass(frozen=True)
 class Unicycle:
@@ -110,7 +128,7 @@ class Unicycle:
     def substeps(self, x: Array, u: Array, d: Array, h: float, n_sub: int) -> Array:
         """``n_sub`` RK4 steps with ``u``, ``d`` held; compiled (:func:`kernels.unicycle_rk4`,
         the same stages as :func:`rk4_step`) for large swarms, NumPy otherwise."""
-        if x.shape[0] * x.shape[1] < 4096:
+        if x.shape[0] * x.shape[1] < COMPILED_PLANT_UAVS:
             for _ in range(n_sub):
                 x = rk4_step(self.rhs, x, u, d, h)
             return x

@@ -1,0 +1,72 @@
+"""Whole ``uavswarm run`` commands at N = 10⁵: wall time and peak memory of the process, with the
+summary (exact ``C``, ``C̄``), the trajectory file and the plots, as a user runs them.
+
+    .venv/bin/python -m benchmarks.bench_whole_run [--n 100000] [--duration 2.0]
+
+Each preset runs twice in a fresh subprocess (the first fills the numba cache); the second is
+reported.  The start square is widened to ``initial.side`` so that N UAVs fit 2 m apart.
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from benchmarks.common import print_table
+from uavswarm.placement import side_for
+
+PRESETS = ("paper-cruise", "paper-cluster", "paper-mission")
+
+_CHILD = """
+import resource, subprocess, sys, time
+t0 = time.perf_counter()
+p = subprocess.run(sys.argv[1:], capture_output=True, text=True)
+wall = time.perf_counter() - t0
+peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+print(p.returncode, wall, peak)
+if p.returncode:
+    print(p.stderr[-2000:], file=sys.stderr)
+"""
+
+
+def _one(preset: str, n: int, duration: float, side: float, out: Path) -> tuple[float, float]:
+    cli = [str(Path(sys.executable).with_name("uavswarm")), "run", "--preset", preset,
+           "--set", f"n_agents={n}", "--set", f"initial.side={side:.0f}",
+           "--set", f"time.duration={duration}", "--set", "time.record_every=10",
+           "--out", str(out), "--quiet"]
+    proc = subprocess.run([sys.executable, "-c", _CHILD, *cli], capture_output=True, text=True,
+                          check=True)
+    rc, wall, peak = proc.stdout.split()
+    if int(rc) != 0:
+        raise RuntimeError(f"{preset} failed: {proc.stderr}")
+    return float(wall), float(peak)
+
+
+def run(n: int = 100_000, duration: float = 2.0) -> dict[str, Any]:
+    side = 1.03 * side_for(n, 2, 2.0)
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for preset in PRESETS:
+            _one(preset, n, duration, side, Path(tmp) / f"{preset}-warm")
+            wall, peak = _one(preset, n, duration, side, Path(tmp) / preset)
+            files = sorted(p.name for p in (Path(tmp) / preset).iterdir())
+            rows.append([preset, n, duration, round(side), wall, peak, ", ".join(files)])
+    cols = ["preset", "N", "simulated s", "initial.side m", "wall s", "peak RSS MB", "wrote"]
+    print_table(f"Whole `uavswarm run` commands at N = {n} (warm numba cache)", cols, rows)
+    return {"columns": cols, "table": rows}
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=100_000)
+    ap.add_argument("--duration", type=float, default=2.0)
+    args = ap.parse_args(argv)
+    run(args.n, args.duration)
+
+
+if __name__ == "__main__":
+    main()
