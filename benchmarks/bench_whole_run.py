@@ -13,6 +13,7 @@ import argparse
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 from typing import Any
 
@@ -60,12 +61,40 @@ def run(n: int = 100_000, duration: float = 2.0) -> dict[str, Any]:
     return {"columns": cols, "table": rows}
 
 
+def phases(n: int = 100_000, duration: float = 2.0, preset: str = "paper-mission") -> None:
+    """Where one run's time goes, in this process (run it after :func:`run` for warm caches)."""
+    from uavswarm.config import load_scenario
+    from uavswarm.io import to_dataset
+    from uavswarm.mission import initial_conditions, run_scenario, seed_streams
+    from uavswarm.summary import summarize
+    from uavswarm.viz.plots import save_run_plots
+
+    cfg = load_scenario(preset=preset, overrides=[
+        f"n_agents={n}", f"initial.side={1.03 * side_for(n, 2, 2.0):.0f}",
+        f"time.duration={duration}", "time.record_every=10"])
+    t = [time.perf_counter()]
+    initial_conditions(cfg, seed_streams(cfg.seed)[0])
+    t.append(time.perf_counter())
+    res = run_scenario(cfg)
+    t.append(time.perf_counter())
+    summarize(res)
+    t.append(time.perf_counter())
+    with tempfile.TemporaryDirectory() as tmp:
+        save_run_plots(to_dataset(res), Path(tmp))
+    t.append(time.perf_counter())
+    rows = [["spaced start (alone)", t[1] - t[0]],
+            [f"run_scenario ({cfg.n_steps} control samples, start included)", t[2] - t[1]],
+            ["summary (exact C, C̄ and the rest)", t[3] - t[2]], ["plots", t[4] - t[3]]]
+    print_table(f"{preset}, N = {n}: seconds per phase", ["phase", "s"], rows)
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=100_000)
     ap.add_argument("--duration", type=float, default=2.0)
     args = ap.parse_args(argv)
     run(args.n, args.duration)
+    phases(args.n, args.duration)
 
 
 if __name__ == "__main__":
