@@ -7,8 +7,8 @@ import math
 
 JAMMING_COVERAGE = {1: 0.7476, 2: 0.5472, 3: 0.3841}
 """Saturation coverage of random sequential placement of hard rods, disks and spheres (Rényi's
-constant; Hinrichsen, Feder & Jøssang 1986; Talbot, Tarjus & Schaaf 1989): redrawing uniform
-points cannot pack balls of diameter ``min_spacing`` any denser."""
+parking constant in 1-D; about 0.547 and 0.384 in 2-D and 3-D, from the simulations in the
+literature): redrawing uniform points cannot pack balls of diameter ``min_spacing`` denser."""
 
 
 def _ball_volume(dim: int, diameter: float) -> float:
@@ -38,6 +38,7 @@ def placement_error(n: int, dim: int, side: float, min_spacing: float) -> str | 
     cap = max_spaced_uniform(dim, side, min_spacing)
     if n <= cap:
         return None
-    return (f"cannot place {n} UAVs {min_spacing} m apart in a {side} m square: random "
+    region = {1: "interval", 2: "square"}.get(dim, "cube")
+    return (f"cannot place {n} UAVs {min_spacing} m apart in a {side} m {region}: random "
             f"placement saturates at {cap} UAVs; raise initial.side to at least "
             f"{side_for(n, dim, min_spacing):.0f} m, lower initial.min_spacing or lower n_agents")
