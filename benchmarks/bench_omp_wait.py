@@ -19,7 +19,8 @@ from benchmarks.common import print_table
 CASES = [(1, 20), (1000, 20), (1, 1000), (1, 10_000)]
 
 _CHILD = """
-import json, sys, time, numpy as np
+import json, sys, numpy as np
+from benchmarks.common import timeit
 from uavswarm.fields import make_schedule
 from uavswarm.neighbors import backends
 sch = make_schedule("segmented")
@@ -30,12 +31,8 @@ for b, n in json.loads(sys.argv[1]):
         if name == "compiled_allpairs" and b * n * n > 1e7:
             continue
         be = backends[name]
-        be.repulsion(p, sch); be.min_distance(p)
-        ts = []
-        for _ in range(50):
-            t0 = time.perf_counter(); be.repulsion(p, sch); be.min_distance(p)
-            ts.append(time.perf_counter() - t0)
-        out[f"{name} B={b} N={n}"] = float(np.median(ts)) * 1e3
+        t = timeit(lambda: (be.repulsion(p, sch), be.min_distance(p)), 50)
+        out[f"{name} B={b} N={n}"] = t["wall_s"] * 1e3
 print(json.dumps(out))
 """
 

@@ -22,6 +22,11 @@ from uavswarm.placement import side_for
 
 PRESETS = ("paper-cruise", "paper-cluster", "paper-mission")
 
+
+def _side(n: int) -> float:
+    """A start square 3 % wider than the one that fits ``n`` UAVs 2 m apart comfortably."""
+    return 1.03 * side_for(n, 2, 2.0)
+
 _CHILD = """
 import resource, subprocess, sys, time
 t0 = time.perf_counter()
@@ -48,7 +53,7 @@ def _one(preset: str, n: int, duration: float, side: float, out: Path) -> tuple[
 
 
 def run(n: int = 100_000, duration: float = 2.0) -> dict[str, Any]:
-    side = 1.03 * side_for(n, 2, 2.0)
+    side = _side(n)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for preset in PRESETS:
@@ -70,7 +75,7 @@ def phases(n: int = 100_000, duration: float = 2.0, preset: str = "paper-mission
     from uavswarm.viz.plots import save_run_plots
 
     cfg = load_scenario(preset=preset, overrides=[
-        f"n_agents={n}", f"initial.side={1.03 * side_for(n, 2, 2.0):.0f}",
+        f"n_agents={n}", f"initial.side={_side(n):.0f}",
         f"time.duration={duration}", "time.record_every=10"])
     t = [time.perf_counter()]
     initial_conditions(cfg, seed_streams(cfg.seed)[0])

@@ -62,9 +62,8 @@ def main(argv: list[str] | None = None) -> None:
     forces = bench_forces.run(args.quick)
     write_json(args.out, "forces", {"machine": info, "quick": args.quick, **forces})
     # right after the force benchmark, in steady state: after this process has sat idle (the
-    # memory benchmark's subprocess), numba's passive OpenMP threads wake ~10x faster for a few
-    # hundred calls (0.12 against 1.1 ms per repulsion + min distance of 20 UAVs, cell list),
-    # which a running simulation never sees
+    # memory benchmark's subprocess), numba's passive OpenMP threads wake much faster for a few
+    # hundred calls, which a running simulation never sees
     choice = bench_backends.run(args.quick)
     write_json(args.out, "backends", {"machine": info, "quick": args.quick, **choice})
     mc = bench_montecarlo.run(args.quick)

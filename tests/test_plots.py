@@ -26,11 +26,11 @@ def _dataset(n: int, t: int = 3) -> xr.Dataset:
 
 def test_pair_distance_sums_exact_then_estimated() -> None:
     small = _dataset(300)["position"].values
-    d, how = plots.pair_distance_sums(small)
+    d, how = plots.pair_distance_sum_curve(small)
     np.testing.assert_allclose(d, metrics.pair_distance_sum(small), rtol=1e-12)
     assert how == ""
     big = _dataset(plots.MAX_EXACT_CLUSTERING + 1500)["position"].values
-    d, how = plots.pair_distance_sums(big)
+    d, how = plots.pair_distance_sum_curve(big)
     assert "estimated, 2000 of 3500 UAVs" in how
     np.testing.assert_allclose(d, metrics.pair_distance_sum(big), rtol=0.02)
 

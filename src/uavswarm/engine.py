@@ -19,7 +19,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from uavswarm.models import rk4_step
+from uavswarm.models import rk4_substeps
 
 Array = np.ndarray
 
@@ -235,8 +235,7 @@ def simulate(plant: Any, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: float
         if hasattr(plant, "substeps"):
             x = plant.substeps(x, u, d, h, n_sub)
         else:
-            for _ in range(n_sub):
-                x = rk4_step(plant.rhs, x, u, d, h)
+            x = rk4_substeps(plant.rhs, x, u, d, h, n_sub)
         if not np.all(np.isfinite(x)):
             bad_b, bad_i = np.nonzero(~np.all(np.isfinite(x), axis=-1))
             raise SimulationError(

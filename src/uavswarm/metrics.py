@@ -128,12 +128,6 @@ def _pds_numpy(p: Array, chunk: int | None) -> Array:
     return total
 
 
-def _pds_numba_kernel() -> Callable[[Array], Array]:
-    from uavswarm.kernels import pair_distance_sums
-
-    return pair_distance_sums
-
-
 def pair_distance_sum(p: Array, chunk: int | None = None, backend: str = "auto") -> Array:
     """Total pairwise distance, Eq. (56), reconstructed: ``D = Σ_{i<j} d_ij``.
 
@@ -158,7 +152,9 @@ def pair_distance_sum(p: Array, chunk: int | None = None, backend: str = "auto")
     elif backend == "numpy":
         out = _pds_numpy(x, chunk)
     elif backend == "numba":
-        out = _pds_numba_kernel()(np.ascontiguousarray(x))
+        from uavswarm.kernels import pair_distance_sums
+
+        out = pair_distance_sums(np.ascontiguousarray(x))
     else:
         raise ValueError(f"unknown backend {backend!r}; use 'auto', 'numpy' or 'numba'")
     return out.reshape(batch)

@@ -28,7 +28,7 @@ from uavswarm.models import (
     DoubleIntegrator,
     Unicycle,
     double_integrator_rhs,
-    rk4_step,
+    rk4_substeps,
     unicycle_rhs,
 )
 from uavswarm.neighbors import PairField
@@ -66,9 +66,7 @@ class MissionPlant:
         """``n_sub`` RK4 steps with ``u``, ``d`` held; compiled (:func:`kernels.mission_rk4`,
         the same stages per member's stage) for large swarms, NumPy otherwise."""
         if x.shape[0] * x.shape[1] < COMPILED_PLANT_UAVS:
-            for _ in range(n_sub):
-                x = rk4_step(self.rhs, x, u, d, h)
-            return x
+            return rk4_substeps(self.rhs, x, u, d, h, n_sub)
         from uavswarm import kernels
 
         a, vw, stage = u

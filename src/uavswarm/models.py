@@ -86,9 +86,7 @@ class DoubleIntegrator:
         """``n_sub`` RK4 steps with ``u``, ``d`` held; compiled
         (:func:`kernels.double_integrator_rk4`, the same stages) for large swarms."""
         if x.shape[0] * x.shape[1] < COMPILED_PLANT_UAVS:
-            for _ in range(n_sub):
-                x = rk4_step(self.rhs, x, u, d, h)
-            return x
+            return rk4_substeps(self.rhs, x, u, d, h, n_sub)
         from uavswarm import kernels
 
         out = np.empty_like(x)
@@ -129,15 +127,21 @@ class Unicycle:
         """``n_sub`` RK4 steps with ``u``, ``d`` held; compiled (:func:`kernels.unicycle_rk4`,
         the same stages as :func:`rk4_step`) for large swarms, NumPy otherwise."""
         if x.shape[0] * x.shape[1] < COMPILED_PLANT_UAVS:
-            for _ in range(n_sub):
-                x = rk4_step(self.rhs, x, u, d, h)
-            return x
+            return rk4_substeps(self.rhs, x, u, d, h, n_sub)
         from uavswarm import kernels
 
         out = np.empty_like(x)
         kernels.unicycle_rk4(np.ascontiguousarray(x), np.ascontiguousarray(u, dtype=float),
                              np.ascontiguousarray(d, dtype=float), h, n_sub, out)
         return out
+
+
+def rk4_substeps(rhs, x: Array, u, d: Array, h: float, n_sub: int) -> Array:
+    """``n_sub`` :func:`rk4_step` steps of ``ẋ = rhs(x, u, d)`` with ``u``, ``d`` held (the NumPy
+    reference the plants' compiled kernels reproduce)."""
+    for _ in range(n_sub):
+        x = rk4_step(rhs, x, u, d, h)
+    return x
 
 
 def rk4_step(rhs, x: Array, u, d: Array, h: float) -> Array:

@@ -40,7 +40,7 @@ def _shown(n: int) -> Array:
     return np.unique(np.linspace(0, n - 1, min(n, MAX_PATHS)).round().astype(int))
 
 
-def pair_distance_sums(p: Array) -> tuple[Array, str]:
+def pair_distance_sum_curve(p: Array) -> tuple[Array, str]:
     """``Σ_{i<j} d_ij`` of every snapshot of ``p (T, N, dim)`` -- exact up to
     :data:`MAX_EXACT_CLUSTERING` UAVs, else ``N(N-1)/(m(m-1))`` times the sum over a fixed
     random subset of ``m`` UAVs -- and a label suffix saying which."""
@@ -113,7 +113,7 @@ def plot_clustering(ds: xr.Dataset) -> Figure:
     ds = _one(ds)
     p = ds["position"].values
     t = ds["time"].values
-    dsum, how = pair_distance_sums(p)
+    dsum, how = pair_distance_sum_curve(p)
     n = p.shape[1]
     fig, ax = plt.subplots(figsize=(7, 3.8))
     ax.plot(t, 1.0 / dsum, color="tab:blue", label="$C = 1/\\sum d_{ij}$" + how)
@@ -193,7 +193,7 @@ def plot_overview(ds: xr.Dataset) -> Figure:
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_title(f"paths ({_paths_title(n)})")
     ax.legend(fontsize=7)
-    dsum, how = pair_distance_sums(p)
+    dsum, how = pair_distance_sum_curve(p)
     ax = axs[0, 1]
     ax.plot(t, n * (n - 1) / 2 / dsum)
     ax.set_yscale("log")
