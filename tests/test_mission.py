@@ -1,5 +1,7 @@
 """The paper mission end to end: convergence, dt-independence, determinism, batching."""
 
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -89,10 +91,33 @@ def test_disturbed_mission_still_clusters():
     assert run.result.events["violation_samples"][0] == 0
 
 
-def test_sliding_switch_rule():
-    cfg = load_scenario(preset="paper-mission", overrides=['mission.switch="either"'])
-    run = run_scenario(cfg)
-    assert np.isfinite(run.switch_time[0])
+def _switch_state(mode: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, Any]:
+    cfg = load_scenario(preset="paper-mission", overrides=[
+        f'mission.switch="{mode}"', "time.duration=45", "n_agents=8"])
+    run = run_scenario(cfg, seeds=[0, 1])
+    assert np.all(np.isfinite(run.switch_time)), mode
+    k = np.searchsorted(run.result.t, run.switch_time)
+    idx = np.arange(2)
+    x = run.result.x[idx, k]
+    dist = np.linalg.norm(x[..., :2] - np.asarray(cfg.field.p_o), axis=-1).max(-1)
+    speed = np.linalg.norm(x[..., 2:4], axis=-1).max(-1)
+    return run.switch_time, dist, speed, run.result.signals["s"][idx, k - 1], cfg
+
+
+def test_switch_rules_mean_what_they_say():
+    """radius: switch on arrival within r_switch; sliding: in the |s| band *and* at rest at the
+    cruise equilibrium (not at t ≈ 1 s while tracking the governor 100 m out); either: the
+    first of the two.  The rules differ."""
+    t_r, d_r, v_r, _, cfg = _switch_state("radius")
+    t_s, d_s, v_s, s_s, _ = _switch_state("sliding")
+    t_e, _, _, _, _ = _switch_state("either")
+    assert np.all(d_r <= cfg.r_switch)                        # arrived
+    assert np.all(v_r > cfg.mission.s_threshold)              # ... still moving
+    assert np.all(d_s <= cfg.r_switch)                        # sliding: arrived too
+    assert np.all(v_s < cfg.mission.s_threshold)              # ... and stopped
+    assert np.all(np.abs(s_s) < cfg.mission.s_threshold)      # ... inside the band
+    assert np.all(t_s > t_r + 1.0)                            # the rules differ
+    np.testing.assert_allclose(t_e, np.minimum(t_r, t_s))
 
 
 def test_spaced_uniform_respects_spacing_and_errors():

@@ -23,6 +23,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, Ti
 from rich.table import Table
 
 from uavswarm.config import PRESETS, ConfigError, Scenario, load_scenario, schema_rows
+from uavswarm.stats import mean_ci
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="Simulate UAV swarms that cruise to a target and cluster there "
@@ -73,9 +74,9 @@ def _aggregate(per_seed: list[dict[str, float]]) -> dict[str, Any]:
         if vals.size == 0:
             mean[k], ci[k] = None, None
             continue
-        mean[k] = float(vals.mean())
-        half = 1.96 * vals.std(ddof=1) / np.sqrt(vals.size) if vals.size > 1 else float("nan")
-        ci[k] = [float(vals.mean() - half), float(vals.mean() + half)]
+        r = mean_ci(vals)  # Student-t interval (uavswarm.stats)
+        mean[k] = r["mean"]
+        ci[k] = [r["lo"], r["hi"]]
     return {"mean": mean, "ci95": ci, "n_seeds": len(per_seed)}
 
 

@@ -43,6 +43,7 @@ from typing import Any
 import numpy as np
 
 from uavswarm.config import PRESETS, ConfigError, build_scenario, deep_update
+from uavswarm.stats import mean_ci
 
 BASE_PRESET = "paper-mission"
 SEP = "/"
@@ -358,12 +359,6 @@ def failure_reasons(row: dict[str, Any], kind: str) -> list[str]:
     return out
 
 
-def _t975(n: int) -> float:
-    from scipy.stats import t
-
-    return float(t.ppf(0.975, n - 1)) if n >= 2 else float("nan")
-
-
 def analyse(out: Path, sel: Selection) -> tuple[Any, Any, dict[str, Any]]:
     """Per-seed rows (with trajectory extras and failure reasons), the long summary table and
     the mean time series per (scenario, method) for the plots."""
@@ -409,13 +404,11 @@ def analyse(out: Path, sel: Selection) -> tuple[Any, Any, dict[str, Any]]:
         for key in METRIC_KEYS:
             col = "metric." + key
             vals = ok[col].to_numpy(float) if col in ok else np.array([])
-            vals = vals[np.isfinite(vals)]
-            n = vals.size
-            mean = float(vals.mean()) if n else float("nan")
-            half = _t975(n) * float(vals.std(ddof=1)) / math.sqrt(n) if n > 1 else float("nan")
+            r = mean_ci(vals)
+            n, mean = r["n"], r["mean"]
             records.append({"scenario": s, "method": m, "metric": key, "n": n,
-                            "seeds": len(g), "mean": mean, "ci95_lo": mean - half,
-                            "ci95_hi": mean + half,
+                            "seeds": len(g), "mean": mean, "ci95_lo": r["lo"],
+                            "ci95_hi": r["hi"],
                             "status": FAIL if n_fail else "PASS", "failed_seeds": n_fail,
                             "fail_reason": reason})
     table = pd.DataFrame(records)

@@ -166,8 +166,8 @@ class MissionConfig(Strict):
     """Cruise -> cluster staging (SPEC §5)."""
 
     switch: Literal["radius", "sliding", "either"] = Field(
-        "radius", description="switch when all UAVs are within r_switch, all |s| < s_threshold, "
-        "or either")
+        "radius", description="switch when all UAVs are within r_switch (radius), are in the "
+        "|s| < s_threshold band and at rest, speed < s_threshold (sliding), or either")
     r_switch: float | None = Field(None, gt=0, description="switch radius [m] (default: d0)")
     s_threshold: float = Field(0.05, gt=0, description="sliding switch threshold on |s| [m/s]")
 

@@ -267,6 +267,26 @@ def run_scenario(cfg: Scenario, seeds: list[int] | None = None,
     return _run_mission(cfg, seeds, field, p0, v0, th0, common, switch_time)
 
 
+def switch_due(mode: str, p: Array, v: Array, s: Array, p_o: Array, r_switch: float,
+               s_threshold: float) -> Array:
+    """Per batch member (``p, v, s``: ``(B, N, 2)``): has the cruise ended under rule ``mode``?
+
+    * ``"radius"`` -- arrival: every UAV is within ``r_switch`` of ``p_O``,
+      ``max_i |p_i - p_O| ≤ r_switch``;
+    * ``"sliding"`` -- the sliding-mode cruise has come to rest at its equilibrium: every UAV
+      is inside the quasi-sliding band *and* stopped, ``max_{i,axis} |s_i| < s_threshold`` and
+      ``max_i |v_i| < s_threshold``.  ``|s|`` alone is small during the whole approach (the
+      UAVs slide along the moving reference), so on its own it does not say the cruise is over;
+    * ``"either"`` -- the first of the two.
+    """
+    in_radius = np.all(np.linalg.norm(p - p_o, axis=-1) <= r_switch, axis=-1)
+    in_band = np.all(np.abs(s) < s_threshold, axis=(-1, -2))
+    at_rest = np.all(np.linalg.norm(v, axis=-1) < s_threshold, axis=-1)
+    sliding = in_band & at_rest
+    rules = {"radius": in_radius, "sliding": sliding, "either": in_radius | sliding}
+    return rules[mode]
+
+
 def _run_mission(cfg: Scenario, seeds: list[int], field: PairField, p0: Array, v0: Array,
                  th0: Array, common: dict, switch_time: Array) -> Run:
     cruise = cruise_controller(cfg, field)
@@ -281,12 +301,8 @@ def _run_mission(cfg: Scenario, seeds: list[int], field: PairField, p0: Array, v
         stage = cs["stage"]
         if np.all(stage == 1):
             return x, cs
-        dist = np.linalg.norm(x[..., :2] - p_o, axis=-1)
-        in_radius = np.all(dist <= r_sw, axis=-1)
-        last_s = cs["last_s"]
-        sliding = np.all(np.abs(last_s) < s_th, axis=(-1, -2)) & (k > 0)
-        go = {"radius": in_radius, "sliding": sliding, "either": in_radius | sliding}[mode]
-        go = go & (stage == 0)
+        go = switch_due(mode, x[..., :2], x[..., 2:4], cs["last_s"], p_o, r_sw, s_th)
+        go = go & (stage == 0) & (k > 0)
         if not np.any(go):
             return x, cs
         x = x.copy()

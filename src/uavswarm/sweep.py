@@ -66,6 +66,7 @@ from uavswarm.config import (
     first_error,
     read_toml,
 )
+from uavswarm.stats import mean_ci
 
 MANIFEST = "sweep.json"
 RESULTS = "results"
@@ -678,14 +679,6 @@ def sweep_status(out: str | Path) -> Status:
                   len(df) - len(mine), failed.reset_index(drop=True))
 
 
-def _t975(n: int) -> float:
-    if n < 2:
-        return float("nan")
-    from scipy.stats import t
-
-    return float(t.ppf(0.975, n - 1))
-
-
 def sweep_table(out: str | Path, group_by: list[str] | None = None,
                 metrics: list[str] | None = None) -> Any:
     """Mean and 95 % confidence interval (Student t) of every metric per group.
@@ -734,13 +727,9 @@ def sweep_table(out: str | Path, group_by: list[str] | None = None,
                 records.append([*gkey, "", 0, n_failed, *([float("nan")] * 4)])
                 continue
             v = ok[m].to_numpy(dtype=float) if m in ok else np.array([])
-            v = v[np.isfinite(v)]
-            n = v.size
-            mean = float(v.mean()) if n else float("nan")
-            std = float(v.std(ddof=1)) if n > 1 else float("nan")
-            half = _t975(n) * std / math.sqrt(n) if n > 1 else float("nan")
-            records.append([*gkey, m[len(METRIC_PREFIX):], n, n_failed, mean, std,
-                            mean - half, mean + half])
+            r = mean_ci(v)
+            records.append([*gkey, m[len(METRIC_PREFIX):], r["n"], n_failed, r["mean"],
+                            r["std"], r["lo"], r["hi"]])
     return pd.DataFrame(records, columns=out_cols)
 
 
