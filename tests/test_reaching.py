@@ -1,4 +1,4 @@
-"""Reaching laws (SPEC §2): closed-form reaching times, discrete residual bands, validation."""
+"""Reaching laws (docs/theory.md): reaching times, residual bands of the sampled loop."""
 
 import numpy as np
 import pytest
@@ -7,6 +7,7 @@ from scipy.integrate import solve_ivp
 
 from uavswarm.reaching import (
     LawParams,
+    clrco_reaching_bound,
     reaching_laws,
     reaching_time,
     residual_band,
@@ -18,6 +19,8 @@ CASES = [
     ("exponential", {"eps": 1.0, "k": 2.0}),
     ("power", {"k": 1.2, "alpha": 0.5}),
     ("clrco", {"eps": 0.5, "k": 2.0, "alpha": 0.5, "delta": 1.0 - 1e-12, "beta": 1.0}),
+    ("clrco", {"eps": 0.5, "k": 2.0, "alpha": 0.5, "delta": 0.3, "beta": 1.0}),
+    ("clrco", {"eps": 1.0, "k": 2.0, "alpha": 0.5, "delta": 0.3, "beta": 1.0}),
     ("fallaha", {"K": 1.0, "delta": 0.3, "beta": 1.0, "p": 1.0}),
 ]
 
@@ -49,17 +52,21 @@ def test_reaching_time_closed_forms(name, params, s0):
     assert t_num == pytest.approx(t_cf, rel=1e-3)
 
 
-def test_mathmd_reference_values():
-    # MATH.md: exponential formula 1.28247 s; CL-RCO (delta = 1) 2.07043 s; Fallaha 0.99901 s
+def test_reference_values():
+    # exponential formula 1.28247 s; CL-RCO (delta = 1) 2.07043 s
     assert reaching_time("clrco", 3.0, eps=0.5, k=2, alpha=0.5, delta=1.0, beta=1) == (
         pytest.approx(2.07043, abs=1e-5))
+    assert clrco_reaching_bound(3.0, eps=0.5, k=2, alpha=0.5) == pytest.approx(2.07043, abs=1e-5)
 
 
-def test_clrco_below_bound_for_delta_lt_one():
-    p = {"eps": 0.5, "k": 2.0, "alpha": 0.5, "delta": 0.3, "beta": 1.0}
-    t = integrate_reaching("clrco", 3.0, p)
-    assert t < reaching_time("clrco", 3.0, **p)
-    assert t == pytest.approx(1.921, abs=2e-3)  # MATH.md, numerically
+def test_clrco_exact_below_bound_for_delta_lt_one():
+    """Defect: at δ < 1 the reaching time was the δ = 1 bound (+1.4 % ... +19.5 %)."""
+    for s0 in (0.1, 1.0, 3.0):
+        p = {"eps": 0.5, "k": 2.0, "alpha": 0.5, "delta": 0.3, "beta": 1.0}
+        t = integrate_reaching("clrco", s0, p)
+        assert reaching_time("clrco", s0, **p) == pytest.approx(t, rel=1e-4)
+        assert t < clrco_reaching_bound(s0, **p)
+    assert integrate_reaching("clrco", 3.0, p) == pytest.approx(1.921, abs=2e-3)
 
 
 def euler_tail_amplitude(name, params, T, s0=1.0, n=20000):
@@ -141,3 +148,25 @@ def test_registry_accepts_a_user_law():
             return -eps * np.tanh(s)
 
     assert reaching_laws["tanh_test"](np.array(1.0), eps=2.0) == pytest.approx(-2 * np.tanh(1))
+
+
+@pytest.mark.parametrize("law,params", [
+    ("exponential", {"eps": 1.0, "k": 2.0}),
+    ("clrco", {"eps": 1.0, "k": 2.0, "alpha": 0.5, "delta": 0.3, "beta": 1.0})])
+def test_band_of_the_simulated_loop(law, params):
+    """Defect: the predicted band was the scalar law's Euler map, 5-11 % low for the
+    zero-order-hold double-integrator loop at Tc = 0.1.  Engine cruise (one UAV, at rest at
+    its reference) against the exact 2-cycle with the sliding slope c, at several Tc."""
+    from uavswarm.config import load_scenario
+    from uavswarm.mission import run_scenario
+
+    for tc in (0.02, 0.05, 0.1):
+        cfg = load_scenario(preset="paper-cruise", overrides=[
+            "n_agents=1", f'cruise.law="{law}"', f"time.Tc={tc}", "time.duration=40"])
+        run = run_scenario(cfg, seeds=[0])
+        s = run.result.signals["s"][0, :, 0, :]
+        amp = float(np.max(np.abs(s[-int(5 / tc):])))
+        want = residual_band(law, tc, c=cfg.cruise.c, **params)
+        assert amp == pytest.approx(want, rel=1e-6), (law, tc)
+    # the scalar map's formula is not the loop's (the old prediction)
+    assert residual_band(law, 0.1, **params) < 0.96 * residual_band(law, 0.1, c=1.0, **params)

@@ -181,12 +181,14 @@ def super_twisting(s: Array, *, w: Array, k1: float, k2: float) -> tuple[Array, 
     return -k1 * np.sqrt(np.abs(s)) * np.sign(s) + w, -k2 * np.sign(s)
 
 
-# ---------------------------------------------------------------- closed forms (SPEC §2 table)
+# ---------------------------------------------------------------- reaching times and bands
 def reaching_time(name: str, s0: float, **p: float) -> float:
-    """Continuous-time reaching time from ``s(0) = s0`` (SPEC §2 table).
+    """Continuous-time reaching time ``t_r = ∫_0^{|s0|} dσ / |R(σ)|`` from ``s(0) = s0``
+    (``docs/theory.md``, "Reaching laws").
 
-    ``clrco`` returns the closed form, exact for ``δ = 1`` and an upper bound for ``δ < 1``;
-    ``fallaha`` integrates ``(1/K)∫_0^{|s0|} N`` numerically.
+    Closed forms for constant, exponential and power; ``clrco`` and ``fallaha`` by quadrature
+    of the exact integral (for ``clrco`` the closed form :func:`clrco_reaching_bound` is exact
+    only at ``δ = 1`` and an upper bound below).
     """
     a = abs(float(s0))
     if name == "constant":
@@ -196,22 +198,59 @@ def reaching_time(name: str, s0: float, **p: float) -> float:
     if name == "power":
         return a ** (1 - p["alpha"]) / (p["k"] * (1 - p["alpha"]))
     if name == "clrco":
-        al = p["alpha"]
-        return float(np.log1p(p["k"] * a ** (1 - al) / p["eps"]) / (p["k"] * (1 - al)))
+        if a == 0.0:
+            return 0.0
+        eps, k, al = p["eps"], p["k"], p["alpha"]
+        # substitute σ = u^{1/(1-α)}: the integrand dσ/(ε σ^α / N + kσ) becomes smooth in u
+        q = 1.0 / (1.0 - al)
+
+        def f(u: float) -> float:
+            sig = u**q
+            return q / (eps / clrco_divisor(sig, p["delta"], p["beta"]) + k * sig ** (1 - al))
+
+        return float(integrate.quad(f, 0.0, a ** (1 - al), epsabs=0.0, epsrel=1e-12,
+                                    limit=200)[0])
     if name == "fallaha":
-        def n_of(x: float) -> float:
+        def n_f(x: float) -> float:
             return p["delta"] + (1 - p["delta"]) * np.exp(-p["beta"] * x ** p["p"])
 
-        return float(integrate.quad(n_of, 0.0, a)[0] / p["K"])
-    raise KeyError(f"no closed-form reaching time for {name!r}")
+        return float(integrate.quad(n_f, 0.0, a)[0] / p["K"])
+    raise KeyError(f"no reaching time for {name!r}")
 
 
-def residual_band(name: str, T: float, **p: float) -> float:
-    """Predicted amplitude of the discrete-time residual band with period ``T`` (SPEC §2):
-    exponential ``εT/(2 - kT)``, CL-RCO ``(εT/(2 - kT))^{1/(1-α)}`` (2-cycle of the Euler map)."""
-    base = p["eps"] * T / (2.0 - p["k"] * T)
+def clrco_reaching_bound(s0: float, *, eps: float, k: float, alpha: float, **_: float) -> float:
+    """Closed-form CL-RCO reaching time with ``N ≡ 1`` (``δ = 1``):
+    ``t̄_r = ln(1 + k|s0|^{1-α}/ε) / (k(1-α))``; an upper bound of :func:`reaching_time` for
+    ``δ < 1`` since ``N(s) ≤ 1``."""
+    return float(np.log1p(k * abs(float(s0)) ** (1 - alpha) / eps) / (k * (1 - alpha)))
+
+
+def residual_band(name: str, T: float, c: float = 0.0, **p: float) -> float:
+    """Amplitude ``b`` of the symmetric 2-cycle ``s_k = ±b`` of the sampled loop with period
+    ``T`` (``docs/theory.md``, "Residual band of the sampled loop").
+
+    ``c = 0``: the scalar law under zero-order hold, ``s_{k+1} = s_k + T R(s_k)``.  ``c > 0``:
+    the desired-position SMC on a double integrator under zero-order hold (``a = p̈_r - cė +
+    R(s)`` held over ``T``, ``s = ce + ė``); the cycle has ``e = 0``, ``ė = ±b`` and solves
+    ``b (2 - (k + c) T) = T |R_sw(b)|`` with ``R_sw`` the law's non-linear part:
+
+    * exponential: ``b = εT / (2 - (k + c) T)``;
+    * CL-RCO: root of ``b (2 - (k + c) T) = (ε / N(b)) T b^α``.
+    """
+    kc = p["k"] + c
+    if kc * T >= 2.0:
+        return float("nan")  # the linear part alone is unstable under the hold
     if name == "exponential":
-        return float(base)
+        return float(p["eps"] * T / (2.0 - kc * T))
     if name == "clrco":
-        return float(base ** (1.0 / (1.0 - p["alpha"])))
+        eps, al = p["eps"], p["alpha"]
+
+        def g(b: float) -> float:  # b^{1-α} (2 - (k+c)T) N(b) - εT, increasing in b
+            return b ** (1 - al) * (2.0 - kc * T) * clrco_divisor(b, p["delta"], p["beta"]) \
+                - eps * T
+
+        hi = (eps * T / ((2.0 - kc * T) * p["delta"])) ** (1 / (1 - al))  # g(hi) ≥ 0
+        from scipy.optimize import brentq
+
+        return float(brentq(g, 0.0, hi * (1 + 1e-12), xtol=1e-300, rtol=1e-15))
     raise KeyError(f"no residual-band formula for {name!r}")
