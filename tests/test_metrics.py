@@ -519,3 +519,25 @@ def test_large_swarm_metrics() -> None:
     dmin = m.min_pairwise_distance(q)
     assert 0 < dmin < m.mean_nearest_neighbour_distance(q)
     assert m.algebraic_connectivity(q, r=1.0) > 0
+
+
+def test_oscillation_measures_oscillation_not_the_approach():
+    """Defect: peak-to-peak over a tail equals the net displacement of a monotone approach
+    (claim 3 graded the end of the approach).  Detrended RMS and direction reversals read ~0
+    on an exponential approach and recover an added oscillation; drift is reported apart."""
+    t = np.arange(0.0, 60.0, 0.05)
+    approach = 0.4 * np.exp(-t / 20.0)
+    p = np.zeros((2, t.size, 3, 2))
+    p[..., 0] = approach[None, :, None]
+    amp, per = 0.01, 2.0
+    p[1, :, :, 0] += amp * np.sin(2 * np.pi * t / per)[:, None]
+    v = np.gradient(p, t, axis=1)
+    ptp = m.position_peak_to_peak(p, t, 30.0)
+    drift = m.net_displacement(p, t, 30.0)
+    np.testing.assert_allclose(ptp[0], drift[0], rtol=1e-9)         # ptp == drift: no oscillation
+    osc = m.detrended_rms(p, t, 30.0)
+    assert np.all(osc[0] < 1e-3 * amp)  # the approach is not oscillation
+    np.testing.assert_allclose(osc[1], amp / np.sqrt(2), rtol=0.05)  # the sinusoid's RMS
+    rev = m.direction_reversal_rate(v, t, 30.0)
+    assert np.all(rev[0] == 0)
+    np.testing.assert_allclose(rev[1], 2 / per, rtol=0.1)

@@ -582,6 +582,74 @@ def velocity_rms(v: Array, t: Array, t_start: float) -> Array:
         return np.sqrt(np.nanmean(np.sum(w**2, axis=-1), axis=-2))
 
 
+def detrended_rms(p: Array, t: Array, t_start: float, segment: float = 10.0, degree: int = 3
+                  ) -> Array:
+    """Oscillation about the trend per UAV on ``t >= t_start``: the RMS of
+    ``p_i(t) - P_i(t)``, ``P_i`` the least-squares polynomial of ``degree`` in ``t`` (per axis)
+    fitted on each consecutive ``segment``-second piece of the window,
+    ``sqrt(mean_t ||p_i - P_i||²)``.  A monotone approach or drift of time constant ``τ`` is
+    absorbed by ``P_i`` (a cubic fits ``e^{-t/τ}`` on a piece of length ``L`` to
+    ``O((L/τ)⁴)``), a sustained oscillation of period below about ``segment / 2`` is not.
+    ``p (..., T, N, dim)`` -> ``(..., N)``; samples with a NaN dropped; NaN when no piece has
+    ``degree + 2`` samples."""
+    w, tw = _window(p, t, t_start)
+    out = np.full(w.shape[:-3] + w.shape[-2:-1], np.nan)
+    for ix in np.ndindex(w.shape[:-3]):
+        wb = w[ix]
+        ok = np.all(np.isfinite(wb), axis=(-2, -1))
+        wb, tb = wb[ok], tw[ok]
+        if tb.size < degree + 2:
+            continue
+        piece = np.floor((tb - tb[0]) / segment).astype(int)
+        sq, cnt = np.zeros(wb.shape[-2]), 0
+        for j in np.unique(piece):
+            sel = piece == j
+            if sel.sum() < degree + 2:
+                continue
+            tj = tb[sel]
+            x = (tj - tj.mean()) / max(float(np.ptp(tj)), 1e-300)
+            vm = np.vander(x, degree + 1)
+            flat = wb[sel].reshape(int(sel.sum()), -1)
+            coef, *_ = np.linalg.lstsq(vm, flat, rcond=None)
+            res = (flat - vm @ coef).reshape(wb[sel].shape)
+            sq += np.sum(res**2, axis=(0, -1))
+            cnt += int(sel.sum())
+        if cnt:
+            out[ix] = np.sqrt(sq / cnt)
+    return out
+
+
+def direction_reversal_rate(v: Array, t: Array, t_start: float, v_floor: float = 1e-3
+                            ) -> Array:
+    """Direction reversals per second per UAV on ``t >= t_start``: sign changes of each
+    velocity component between successive samples where ``|v_axis| > v_floor`` (slower samples
+    are skipped, so numerical noise about rest is not counted), summed over axes, divided by
+    the window length.  A monotone approach has none; an oscillation of period ``P`` has
+    ``2/P`` per moving axis.  ``v (..., T, N, dim)`` -> ``(..., N)``."""
+    w, tw = _window(v, t, t_start)
+    if tw.size < 2:
+        return np.full(w.shape[:-3] + w.shape[-2:-1], np.nan)
+    sgn = np.where(np.isfinite(w) & (np.abs(w) > v_floor), np.sign(w), 0.0)
+    # carry the last non-zero sign forward along time, then count changes
+    idx = np.where(sgn != 0, np.arange(sgn.shape[-3])[:, None, None], 0)
+    last = np.maximum.accumulate(idx, axis=-3)
+    held = np.take_along_axis(sgn, last, axis=-3)
+    flips = np.sum((held[..., 1:, :, :] * held[..., :-1, :, :]) < 0, axis=(-3, -1))
+    return flips / float(tw[-1] - tw[0])
+
+
+def net_displacement(p: Array, t: Array, t_start: float) -> Array:
+    """Drift per UAV on ``t >= t_start``: ``||p_i(t_end) - p_i(t_start)||`` between the first
+    and last finite samples.  ``p (..., T, N, dim)`` -> ``(..., N)``."""
+    w, _ = _window(p, t, t_start)
+    out = np.full(w.shape[:-3] + w.shape[-2:-1], np.nan)
+    for ix in np.ndindex(w.shape[:-3]):
+        k = np.flatnonzero(np.all(np.isfinite(w[ix]), axis=(-2, -1)))
+        if k.size >= 2:
+            out[ix] = np.linalg.norm(w[ix][k[-1]] - w[ix][k[0]], axis=-1)
+    return out
+
+
 # --------------------------------------------------------------------------------------------
 # Convergence times (SPEC §7)
 # --------------------------------------------------------------------------------------------
@@ -642,12 +710,15 @@ __all__ = [
     "clustering_metric",
     "clustering_metric_mean",
     "cohesion_radius",
+    "detrended_rms",
     "deviation_energy",
+    "direction_reversal_rate",
     "hf_power",
     "mean_nearest_neighbour_distance",
     "metric_functions",
     "min_pairwise_distance",
     "nearest_neighbour_distance",
+    "net_displacement",
     "normalised_connectivity",
     "order_parameter",
     "order_parameter_headings",

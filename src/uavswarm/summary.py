@@ -8,7 +8,8 @@ recorded trajectory by the array functions of :mod:`uavswarm.metrics`; windows (
   ``metrics.s_band`` from then on) -- late enough that ``sup|s|`` measures the residual band, not
   the reaching threshold; if ``s`` never reaches the band, the last ``tail_fraction`` of the
   cruise stage;
-* oscillation: the last ``tail_fraction`` of the final stage (the post-settling window);
+* oscillation: the last ``tail_fraction`` of the final stage (``osc_ptp_*``, ``osc_rms_*``),
+  and each run's settled window, decided from its data (:func:`settled_oscillation`);
 * connectivity and deviation energy: the proximity graph of radius 1.5 (connectivity) or 1.2
   (deviation energy, Olfati-Saber's ``r = 1.2 d``) times the final mean nearest-neighbour
   distance, which is also the reference spacing ``d`` of the deviation energy.
@@ -129,6 +130,42 @@ def oscillation(ctx: Context) -> dict[str, Array]:
         out["osc_ptp_mean"][b] = np.nanmean(ptp)
         out["osc_rms_mean"][b] = np.nanmean(M.position_rms(pb, ctx.t, t0[b]))
         out["osc_velocity_rms_mean"][b] = np.nanmean(M.velocity_rms(vb, ctx.t, t0[b]))
+    return out
+
+
+#: Shortest settled window [s] on which the settled-oscillation entries are computed.
+SETTLED_MIN_WINDOW = 10.0
+
+
+@register_summary
+def settled_oscillation(ctx: Context) -> dict[str, Array]:
+    """Oscillation *as oscillation*, on each run's settled window ``[t_settle, t_end]`` of the
+    final stage, ``t_settle`` its settling time (every UAV stays within ``settle_band`` of its
+    final position), decided per run from the data; NaN when that window is shorter than
+    :data:`SETTLED_MIN_WINDOW` (the run has not settled):
+
+    * ``osc_detrended_rms_mean`` -- RMS about a cubic trend (:func:`metrics.detrended_rms`);
+    * ``osc_reversal_rate`` -- velocity direction reversals per UAV per second;
+    * ``drift_mean`` -- net displacement over the window (the end of the approach), reported
+      separately from the oscillation."""
+    mc = ctx.run.cfg.metrics
+    p_fin = _masked(ctx.p, ctx.final_stage)
+    v_fin = _masked(ctx.v, ctx.final_stage)
+    t_set = M.settling_time(p_fin, ctx.t, mc.settle_band)
+    keys = ("settled_window", "osc_detrended_rms_mean", "osc_reversal_rate", "drift_mean")
+    out = {k: np.full(ctx.p.shape[0], np.nan) for k in keys}
+    for b in range(ctx.p.shape[0]):
+        k = np.flatnonzero(ctx.final_stage[b])
+        if not k.size or not np.isfinite(t_set[b]):
+            continue
+        win = float(ctx.t[k[-1]] - t_set[b])
+        out["settled_window"][b] = win
+        if win < SETTLED_MIN_WINDOW:
+            continue
+        out["osc_detrended_rms_mean"][b] = np.nanmean(M.detrended_rms(p_fin[b], ctx.t, t_set[b]))
+        out["osc_reversal_rate"][b] = np.nanmean(M.direction_reversal_rate(v_fin[b], ctx.t,
+                                                                           t_set[b]))
+        out["drift_mean"][b] = np.nanmean(M.net_displacement(p_fin[b], ctx.t, t_set[b]))
     return out
 
 
