@@ -2,7 +2,7 @@
 
 Each test runs a batch of seeds (one vectorised simulation per arm, same seeds in both arms)
 and checks the verdict of ``docs/results.md`` through an effect size and its 95 % interval
-(:func:`uavswarm.figures.paired`), so a regression that flips a verdict fails here.  The
+(:func:`uavswarm.stats.paired`), so a regression that flips a verdict fails here.  The
 thresholds are the ones stated per test; the full-size evidence (30 seeds, N = 20) is
 ``uavswarm figures --out figs/`` (``docs/results.md``).
 
@@ -18,17 +18,13 @@ import numpy as np
 import pytest
 
 from uavswarm.config import load_scenario
-from uavswarm.figures import (
-    Profile,
-    cruise_tail_metrics,
-    mean_ci,
-    paired,
-    reaching_comparison,
-    segment_tables,
-    sweep_toml,
-    verdicts,
-)
 from uavswarm.mission import run_scenario
+from uavswarm.reaching import residual_band
+from uavswarm.results.claim1 import continuous_reaching, cruise_tail_metrics, reaching_comparison
+from uavswarm.results.claim3 import segment_tables
+from uavswarm.results.common import Profile, sweep_toml
+from uavswarm.results.verdicts import verdicts
+from uavswarm.stats import mean_ci, paired
 from uavswarm.summary import summarize
 
 SEEDS = list(range(8))
@@ -39,15 +35,15 @@ def _cruise(law: str) -> dict[str, np.ndarray]:
         "n_agents=6", "time.duration=20", f'cruise.law="{law}"'])
     run = run_scenario(cfg, seeds=SEEDS)
     out = cruise_tail_metrics(run, 10.0)
-    out["reach"] = np.array([d["cruise_reaching_time"] for d in summarize(run)])
+    out["reach"] = np.array([d["cruise_reaching_time_own"] for d in summarize(run)])
     return out
 
 
 def test_claim1_clrco_removes_residual_chattering_without_slowing_reaching() -> None:
     """Claim 1 holds at the paper point (Tc = 0.05): paired over 8 seeds, the CL-RCO/exponential
     ratio of the tail TV rate and of the quasi-sliding band are < 0.1 (upper 95 % bound; measured
-    ~0.028, the SPEC formula ratio (εT/(2-kT))^{1/(1-α)-1} = 0.026), and the CL-RCO reaching time
-    exceeds the exponential one by less than 0.25 s (upper bound)."""
+    ~0.028), the CL-RCO reaching time into its own band exceeds the exponential one by less
+    than 0.25 s (upper bound), and the bands are the 2-cycles of the sampled loop."""
     e, c = _cruise("exponential"), _cruise("clrco")
     tv = paired(e["tv_rate"], c["tv_rate"], "ratio")
     band = paired(e["band"], c["band"], "ratio")
@@ -56,24 +52,39 @@ def test_claim1_clrco_removes_residual_chattering_without_slowing_reaching() -> 
     assert band["hi"] < 0.1, band
     assert reach["hi"] < 0.25, reach
     # and the bands are the predicted 2-cycle amplitudes (same seeds: every seed)
-    assert np.allclose(np.median(e["band"]), 1.0 * 0.05 / (2 - 2 * 0.05), rtol=0.15)
-    assert np.allclose(np.median(c["band"]), (0.05 / 1.9) ** 2, rtol=0.15)
+    p = {"eps": 1.0, "k": 2.0, "alpha": 0.5, "delta": 0.3, "beta": 1.0}
+    assert np.median(e["band"]) == pytest.approx(residual_band("exponential", 0.05, c=1.0,
+                                                               eps=1.0, k=2.0), rel=0.05)
+    assert np.median(c["band"]) == pytest.approx(residual_band("clrco", 0.05, c=1.0, **p),
+                                                 rel=0.15)
 
 
 def test_claim1_reaching_laws_closed_forms() -> None:
-    """Fig. 5 numbers: continuous reaching times match the closed forms, sampled bands the
-    2-cycle formulas."""
-    r = reaching_comparison(t_end=5.0, dt=2e-4)
-    for name in ("constant", "exponential", "power"):
-        lw = r["laws"][name]
+    """Fig. 5 numbers: the integrated continuous reaching times match the exact ones to 1e-6
+    (defect: forward Euler was 0.1 % off, and CL-RCO's "closed form" was the δ = 1 bound),
+    the sampled bands the 2-cycle formulas."""
+    r = reaching_comparison(t_end=5.0)
+    for name, lw in r["laws"].items():
         assert lw["reaching_time_continuous"] == pytest.approx(
-            lw["reaching_time_closed_form"], rel=5e-3)
-    cl = r["laws"]["clrco"]  # the closed form is a bound for delta < 1
-    assert cl["reaching_time_continuous"] <= cl["reaching_time_closed_form"]
+            lw["reaching_time_exact"], rel=1e-6), name
+    cl = r["laws"]["clrco"]
+    assert cl["reaching_time_exact"] < cl["reaching_time_bound"]
     for name in ("exponential", "clrco", "power"):
         lw = r["laws"][name]
         assert lw["band_measured"] == pytest.approx(lw["band_formula"], rel=0.05)
     assert r["laws"]["clrco"]["band_measured"] < 0.05 * r["laws"]["exponential"]["band_measured"]
+
+
+def test_claim1_continuous_clrco_slower_from_small_s0() -> None:
+    """Defect 3's plain statement: in continuous time CL-RCO is slower than the exponential law
+    from small |s0| at the default parameters, and faster only beyond a crossover."""
+    cont = continuous_reaching([0.01, 0.1, 1.0, 3.0, 100.0])
+    assert cont["clrco_slower_below"]
+    assert cont["ratio"][0] > 1 and cont["ratio"][-1] < 1
+    x = cont["crossover_s0"]
+    assert 3.0 < x < 100.0
+    r = continuous_reaching([x])
+    assert r["clrco"][0] == pytest.approx(r["exponential"][0], rel=1e-8)
 
 
 def test_claim2_outer_uavs_do_not_oscillate_more() -> None:
@@ -143,7 +154,7 @@ def test_table2_and_sweep_text() -> None:
 @pytest.mark.slow
 def test_figures_tiny_smoke(tmp_path) -> None:
     """The whole pipeline on the tiny profile (~25-40 s on 2 shared cores)."""
-    from uavswarm.figures import run_all
+    from uavswarm.results import run_all
 
     s = run_all(tmp_path, profile="tiny", workers=1, progress=False)
     saved = json.loads((tmp_path / "summary.json").read_text())

@@ -187,7 +187,7 @@ def test_linear_analysis_small_swarm():
     assert out["n_unstable"] == 0
     assert out["equilibrium"]["residual"] < 1e-9
     assert out["eigenvalues"].shape == (32,)
-    assert out["control_pole_mismatch"] < 1e-9 or np.isnan(out["control_pole_mismatch"])
+    assert out["eig_quadratic_mismatch"] < 1e-9
     rho, _ = out["spearman_participation"]
     assert -1.0 <= rho <= 1.0
     assert out["participation"].sum() == pytest.approx(1.0)
@@ -219,3 +219,20 @@ def test_collinear_equilibrium_is_a_saddle_and_is_escaped():
     eq = st.settle_equilibrium(p0, P_O, K_A, fixed)
     assert eq.is_minimum and eq.residual < 1e-12 and eq.potential < line.potential
     assert eq.info["saddle_escapes"] >= 1
+
+
+def test_eigenvalue_check_is_independent_and_can_fail():
+    """Defect: the Prop. 1 check compared the same LAPACK call twice (python-control's damp on
+    the same A).  The check now forms the eigenvalues from K alone (eigvalsh + the quadratic
+    formula); it agrees with eig(A) and flags a wrong A."""
+    sch = sched("fixed")
+    rng = np.random.default_rng(3)
+    eq = st.settle_equilibrium(4.0 * (rng.random((6, 2)) - 0.5), P_O, 0.01, sch)
+    k = st.stiffness_matrix(eq.p, P_O, 0.01, sch)
+    a = st.linearize(eq.p, P_O, 0.01, sch, 0.5)
+    lam = np.linalg.eigvals(a)
+    assert st.eigenvalue_mismatch(lam, st.quadratic_eigenvalues(k, 0.5)) < 1e-9
+    assert st.eigenvalue_mismatch(lam, st.quadratic_eigenvalues(k, 0.55)) > 1e-3
+    bad = a.copy()
+    bad[-1, 0] += 0.05  # a corrupted stiffness entry in A
+    assert st.eigenvalue_mismatch(np.linalg.eigvals(bad), st.quadratic_eigenvalues(k, 0.5)) > 1e-4

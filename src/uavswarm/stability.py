@@ -107,6 +107,25 @@ def linearize(p_star: Array, p_o: Array, k_a: float, schedule: PiecewiseAffine, 
     return np.block([[np.zeros((nd, nd)), eye], [-k / m, -(c / m) * eye]])
 
 
+def quadratic_eigenvalues(k: Array, c: float, m: float = 1.0) -> Array:
+    """Eigenvalues of ``m δp̈ + c δṗ + K δp = 0`` formed from ``K`` alone (*ours*): with
+    proportional damping every stiffness eigenvalue ``κ`` of the symmetric ``K``
+    (``eigvalsh``) gives the pair ``λ = (-c ± √(c² - 4 m κ)) / (2m)``.  An independent check of
+    ``eig(A)`` of :func:`linearize` (a symmetric ``dim N`` problem, not the ``2 dim N`` state
+    matrix)."""
+    kappa = np.linalg.eigvalsh(0.5 * (k + k.T))
+    root = np.sqrt((c * c - 4.0 * m * kappa).astype(complex))
+    return np.concatenate([(-c + root) / (2 * m), (-c - root) / (2 * m)])
+
+
+def eigenvalue_mismatch(a: Array, b: Array) -> float:
+    """Largest distance from an eigenvalue of either set to the nearest of the other,
+    relative to ``max |λ|`` (0 when the two multisets coincide up to round-off)."""
+    gap = np.abs(np.asarray(a)[:, None] - np.asarray(b)[None, :])
+    scale = max(float(np.max(np.abs(a))), float(np.max(np.abs(b))), 1e-300)
+    return float(max(gap.min(axis=0).max(), gap.min(axis=1).max()) / scale)
+
+
 def input_matrix(n_agents: int, dim: int = 2, m: float = 1.0) -> Array:
     """``B`` of :func:`linearize`: the disturbance force ``F_d`` enters the velocity rows."""
     nd = n_agents * dim

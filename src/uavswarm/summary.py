@@ -8,6 +8,9 @@ recorded trajectory by the array functions of :mod:`uavswarm.metrics`; windows (
   ``metrics.s_band`` from then on) -- late enough that ``sup|s|`` measures the residual band, not
   the reaching threshold; if ``s`` never reaches the band, the last ``tail_fraction`` of the
   cruise stage;
+* reaching into the law's own band: ``cruise_reaching_time_own``, the time after which
+  ``max|s|`` stays below ``cruise_reach_band = max(s_band, 2 sup|s|)`` (sup over the last
+  ``tail_fraction`` of the cruise), a criterion a law with a wide residual band still meets;
 * oscillation: the last ``tail_fraction`` of the final stage (``osc_ptp_*``, ``osc_rms_*``),
   and each run's settled window, decided from its data (:func:`settled_oscillation`);
 * connectivity and deviation energy: the proximity graph of radius 1.5 (connectivity) or 1.2
@@ -173,7 +176,8 @@ def settled_oscillation(ctx: Context) -> dict[str, Array]:
 def cruise_chattering(ctx: Context) -> dict[str, Array]:
     sig = ctx.run.result.signals
     keys = ("cruise_reaching_time", "cruise_window_start", "cruise_tv_rate", "cruise_band",
-            "cruise_zero_crossing_rate", "cruise_hf_power", "cruise_hf_ratio")
+            "cruise_zero_crossing_rate", "cruise_hf_power", "cruise_hf_ratio",
+            "cruise_reach_band", "cruise_reaching_time_own")
     out = {k: np.full(ctx.p.shape[0], np.nan) for k in keys}
     if "s" not in sig or not ctx.cruise.any():
         return out
@@ -186,6 +190,16 @@ def cruise_chattering(ctx: Context) -> dict[str, Array]:
     post = t_end - mc.tail_fraction * (t_end - t_reach)
     start = np.where(np.isfinite(t_reach), post, t_tail)
     out["cruise_reaching_time"] = t_reach
+    # reaching into the law's own band (a criterion every law can meet): max|s| stays below
+    # twice its sup over the last tail_fraction of the cruise, and below s_band at least
+    s_max = np.max(np.abs(s), axis=-1)
+    for b in range(ctx.p.shape[0]):
+        if np.isfinite(t_tail[b]):
+            tail = s_max[b][ctx.t >= t_tail[b]]
+            out["cruise_reach_band"][b] = max(mc.s_band, 2.0 * float(np.nanmax(tail)))
+    out["cruise_reaching_time_own"] = np.array([
+        M.reaching_time(s[b], ctx.t, out["cruise_reach_band"][b])
+        if np.isfinite(out["cruise_reach_band"][b]) else np.nan for b in range(s.shape[0])])
     out["cruise_window_start"] = start
     for b in range(ctx.p.shape[0]):
         if not np.isfinite(start[b]):

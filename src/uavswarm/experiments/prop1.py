@@ -162,18 +162,9 @@ def linear_analysis(cfg_or_params: Scenario | dict | None = None,
         out["spearman_amp_quasi_static"] = _spearman(radius, amps["quasi_static"])
         out["spearman_amp_kick"] = _spearman(radius, amps["kick"])
         out["ratio_amp_kick"] = outer_inner_ratio(radius, amps["kick"])
-    try:  # independent check of the eigenvalues (python-control is an optional dependency)
-        import control
-
-        n_d = p.size
-        sys = control.ss(a, st.input_matrix(prm["n_agents"], 2, m),
-                         np.hstack([np.eye(n_d), np.zeros((n_d, n_d))]), np.zeros((n_d, n_d)))
-        with np.errstate(divide="ignore", invalid="ignore"):  # ζ of the λ = 0 pole is 0/0
-            _, _, poles = control.damp(sys, doprint=False)
-        gap = np.abs(np.asarray(poles)[:, None] - full.eigenvalues[None, :])
-        out["control_pole_mismatch"] = float(max(gap.min(axis=0).max(), gap.min(axis=1).max()))
-    except ImportError:  # pragma: no cover
-        out["control_pole_mismatch"] = float("nan")
+    # independent check: the eigenvalues formed from K alone (proportional damping)
+    out["eig_quadratic_mismatch"] = st.eigenvalue_mismatch(
+        full.eigenvalues, st.quadratic_eigenvalues(st.stiffness_matrix(p, p_o, k_a, sch), c, m))
     return out
 
 
