@@ -171,3 +171,31 @@ def test_profiles() -> None:
     assert Profile.make("quick").seeds < 10
     with pytest.raises(ValueError):
         Profile.make("nope")
+
+
+def test_claim1_reaching_criterion_both_laws_can_meet() -> None:
+    """Defect: a law whose band never drops under s_band was scored "infinitely slow", so the
+    map counted chatter as slowness.  At Tc = 0.2, ε = 4 the exponential band (≈ 0.57) never
+    enters s_band = 0.05, yet its reaching time into its own band is finite and short."""
+    cfg = load_scenario(preset="paper-cruise", overrides=[
+        "n_agents=3", "time.duration=20", "time.Tc=0.2", 'cruise.law="exponential"',
+        "cruise.law_params={eps = 4.0}"])
+    sm = summarize(run_scenario(cfg, seeds=[0, 1]))
+    for d in sm:
+        assert np.isnan(d["cruise_reaching_time"])           # never inside s_band
+        assert d["cruise_reach_band"] > cfg.metrics.s_band
+        assert 0 < d["cruise_reaching_time_own"] < 10.0         # but it did reach
+
+
+def test_claim1_cell_uses_the_interval_bound() -> None:
+    """Defect: the map graded the reaching slowdown by its mean, the paper point by its upper
+    bound.  A cell whose mean slowdown is inside the tolerance but whose bound is not is not
+    graded "holds"."""
+    from uavswarm.results.verdicts import grade_claim1_cell
+
+    ok = {"mean": 0.03, "lo": 0.02, "hi": 0.04}
+    t_exp = 1.0
+    assert grade_claim1_cell(ok, ok, {"mean": 0.05, "lo": 0.04, "hi": 0.06}, t_exp) == "yes"
+    assert grade_claim1_cell(ok, ok, {"mean": 0.05, "lo": -0.1, "hi": 0.2}, t_exp) == \
+        "undecided"
+    assert grade_claim1_cell(ok, ok, {"mean": 0.3, "lo": 0.2, "hi": 0.4}, t_exp) == "no"

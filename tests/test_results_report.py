@@ -129,3 +129,36 @@ def test_trend_and_verdict_words() -> None:
     assert overall({"a": "yes", "b": "no"}, [["no"]]) == "holds only in part"
     assert overall({"a": "no"}, [["no", "undecided"]]) == \
         "does not hold under our reconstruction"
+
+
+def test_claim4_is_ours_and_graded_with_its_map(summary: dict) -> None:
+    """Defect: claim 4 was graded "holds" without a regime map and labelled as the paper's."""
+    from uavswarm.results.verdicts import verdicts
+
+    s = copy.deepcopy(summary)
+    raw = s["monte_carlo"]["mission"]["raw"]
+    n = len(raw["collision_samples"])
+    raw.update(collision_samples=[0.0] * n, final_max_radius=[1.0] * n,
+               osc_detrended_rms_mean=[1e-4] * n)
+    m = s["maps"]["claim4"]
+    m["grade"]["clrco"] = [["yes"] * len(m["xs"]) for _ in m["ys"]]
+    v = verdicts(s)["4"]
+    assert v["source"] == "ours" and v["verdict"] == "holds"
+    m["grade"]["clrco"][0][0] = "no"
+    assert verdicts(s)["4"]["verdict"] == "holds only when"
+    assert "| 4. two-stage mission: settled compact cluster, no collision | ours |" in \
+        render_results(s)
+
+
+def test_plots_draw_config_values() -> None:
+    """Defect: the cluster plot drew d_s with a hard-coded axhline(0.3)."""
+    import numpy as np
+
+    from uavswarm.results.plots import SCHEDULES, plot_cluster
+
+    t = np.linspace(0, 1, 5)
+    sch = {k: {"t": t, "C_t": t, "Cbar_t": t, "speed_t": t + 1, "tmin": t, "dmin_t": t + 1}
+           for k in SCHEDULES}
+    fig = plot_cluster({"schedules": sch, "d_s": 0.7})
+    ys = [ln.get_ydata()[0] for ln in fig.axes[3].get_lines() if ln.get_linestyle() == ":"]
+    assert ys == [0.7]
