@@ -116,7 +116,7 @@ def test_claim4_contribution_sentence(summary: dict) -> None:
         for j in range(len(row_c)):
             row_c[j], row_e[j] = 1.0, 0.5
     assert facts(s)["4"]["clrco_better_cells"] == len(m["ys"]) * len(m["xs"])
-    assert "more cells than the exponential cruise" in render_results(s).replace("\n", " ")
+    assert "does better than the exponential cruise" in render_results(s).replace("\n", " ")
 
 
 def test_trend_and_verdict_words() -> None:

@@ -128,6 +128,10 @@ def facts(s: dict[str, Any]) -> dict[str, Any]:
         "undecided": _cells(m3, m3["grade"], "undecided"),
         "holds_cells": _cells(m3, m3["grade"], "yes"),
     }
+    sch = s["monte_carlo"]["cluster"]["schedules"]
+    osc_max = max(_num(sch[k]["osc_detrended_rms_mean"]["mean"]) for k in ("fixed", "segmented"))
+    out["3"]["osc_max"] = osc_max
+    out["3"]["osc_max_frac_band"] = osc_max / s["setup"]["cluster"]["settle_band"]
     # --------------------------------------------------------------------- claim 4
     m4 = s["maps"]["claim4"]
     pc, pe = _arr(m4["pass_frac"]["clrco"]), _arr(m4["pass_frac"]["exponential"])
@@ -135,10 +139,10 @@ def facts(s: dict[str, Any]) -> dict[str, Any]:
     worse = int(np.sum(pc < pe))
     out["4"] = {
         "clrco_better_cells": better, "clrco_worse_cells": worse,
-        "contribution": ("passes in more cells than the exponential cruise" if better > worse
-                         else "passes in fewer cells than the exponential cruise"
+        "contribution": ("does better than the exponential cruise" if better > worse
+                         else "does worse than the exponential cruise"
                          if worse > better else
-                         "passes in the same cells as the exponential cruise"
+                         "does no better and no worse than the exponential cruise"
                          if better == 0 else "is better in some cells and worse in others"),
         "fails_clrco": _cells(m4, m4["grade"]["clrco"], "no"),
         "fails_exp": _cells(m4, m4["grade"]["exponential"], "no"),
