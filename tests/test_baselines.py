@@ -35,7 +35,7 @@ from uavswarm.control.baselines import (
 )
 from uavswarm.engine import Disturbance, simulate
 from uavswarm.mission import run_scenario
-from uavswarm.models import DoubleIntegrator
+from uavswarm.plants import DoubleIntegrator
 from uavswarm.reaching import sat, super_twisting
 from uavswarm.summary import summarize
 
@@ -202,8 +202,8 @@ def _simulate(ctrl, p0, T, Tc=0.05):
         d = np.linalg.norm(p[..., :, None, :] - p[..., None, :, :], axis=-1) + 1e9 * np.eye(n)
         return d.min(axis=(-1, -2))
 
-    return simulate(DoubleIntegrator(dim), step, ctrl.init(p0, v0),
-                    np.concatenate([p0, v0], -1), Tc=Tc, n_sub=4, n_steps=round(T / Tc),
+    return simulate(DoubleIntegrator(dim, n_sub=4), step, ctrl.init(p0, v0),
+                    np.concatenate([p0, v0], -1), Tc=Tc, n_steps=round(T / Tc),
                     rngs=[np.random.default_rng(0)] * b, disturbance=Disturbance(),
                     min_distance=dmin, d_s=0.3)
 

@@ -6,8 +6,6 @@ import pytest
 from uavswarm.engine import Disturbance, Gust, SimulationError, simulate
 from uavswarm.fields import segmented
 from uavswarm.models import (
-    DoubleIntegrator,
-    Unicycle,
     clip_unicycle,
     double_integrator_rhs,
     rk4_step,
@@ -15,6 +13,7 @@ from uavswarm.models import (
     unicycle_rhs,
 )
 from uavswarm.neighbors import PairField
+from uavswarm.plants import DoubleIntegrator, Unicycle
 
 
 def test_double_integrator_rhs_and_exact_rk4():
@@ -67,10 +66,10 @@ def _hold_step(a_of_t):
 
 def _run(step, x0, **kw):
     field = PairField(segmented())
-    args = dict(Tc=0.1, n_sub=2, n_steps=10, rngs=[np.random.default_rng(0)],
+    args = dict(Tc=0.1, n_steps=10, rngs=[np.random.default_rng(0)],
                 disturbance=Disturbance(), min_distance=field.min_distance, d_s=0.3)
     args.update(kw)
-    return simulate(DoubleIntegrator(2), step, {}, x0, **args)
+    return simulate(DoubleIntegrator(2, n_sub=2), step, {}, x0, **args)
 
 
 def test_zero_order_hold_between_samples():

@@ -13,10 +13,7 @@ from hypothesis import strategies as st
 from uavswarm import kernels
 from uavswarm.control.cluster import ClusterController
 from uavswarm.fields import make_schedule, pair_repulsion
-from uavswarm.mission import MissionPlant
 from uavswarm.models import (
-    COMPILED_PLANT_UAVS,
-    DoubleIntegrator,
     double_integrator_rhs,
     rk4_step,
     unicycle_rhs,
@@ -30,6 +27,7 @@ from uavswarm.neighbors import (
     non_finite_members,
     window_fraction,
 )
+from uavswarm.plants import COMPILED_PLANT_UAVS, DoubleIntegrator, MissionPlant
 
 ALL = backends["allpairs"]
 CELL = backends["celllist"]

@@ -172,6 +172,23 @@ class MissionConfig(Strict):
     s_threshold: float = Field(0.05, gt=0, description="sliding switch threshold on |s| [m/s]")
 
 
+class PlantConfig(Strict):
+    """The vehicle model (registry ``uavswarm.plants.plants``)."""
+
+    name: str = Field("auto", description="plant: auto (the stage's own: double_integrator, "
+                      "unicycle, mission_hybrid) or a registered name")
+    params: dict[str, Any] = Field(default_factory=dict, description="the plant's parameters")
+
+    @field_validator("name")
+    @classmethod
+    def _known_plant(cls, v: str) -> str:
+        from uavswarm.plants import plants
+
+        if v != "auto" and v not in plants:
+            raise ValueError(f"unknown plant; allowed: auto, {', '.join(plants.names())}")
+        return v
+
+
 class TimeConfig(Strict):
     """Sampled-data time base."""
 
@@ -236,6 +253,9 @@ class Scenario(Strict):
     dim: Literal[2, 3] = Field(2, description="spatial dimension (3 for cruise/apf only)")
     n_agents: int = Field(20, ge=1, le=10_000_000, description="number of UAVs N")
     seed: int = Field(0, ge=0, description="random seed of the run")
+    plugins: list[str] = Field(default_factory=list, description="modules to import first "
+                               "(they register laws, plants, baselines, metrics, ...)")
+    plant: PlantConfig = Field(default_factory=PlantConfig)
     initial: InitialConfig = Field(default_factory=InitialConfig)
     field: FieldConfig = Field(default_factory=FieldConfig)
     cruise: CruiseConfig = Field(default_factory=CruiseConfig)
@@ -402,6 +422,17 @@ def read_toml(path: Path, what: str) -> dict[str, Any]:
 
 
 def build_scenario(data: dict[str, Any], source: str = "config") -> Scenario:
+    """Validate ``data`` into a :class:`Scenario`, importing its ``plugins`` first (their laws,
+    plants, ... are then known to the validation)."""
+    from uavswarm.plugins import PluginError, load_plugins
+
+    plugins = data.get("plugins", [])
+    if not isinstance(plugins, list) or not all(isinstance(m, str) for m in plugins):
+        raise ConfigError(f"{source}: plugins = {plugins!r}: must be a list of module names")
+    try:
+        load_plugins(plugins)
+    except PluginError as e:
+        raise ConfigError(f"{source}: plugins: {e}") from None
     try:
         return Scenario(**data)
     except ValidationError as e:

@@ -1,7 +1,8 @@
-"""Sampled-data simulation engine (SPEC §5).
+"""Sampled-data simulation engine.
 
 A controller is sampled every control period ``T_c``; its command is held (zero-order hold)
-while the plant is integrated with ``n_sub`` classical RK4 substeps of ``T_c/n_sub``.  The batch
+while the plant (:class:`uavswarm.plants.Plant`) advances one period with its own inner steps
+(the built-ins: ``n_sub`` classical RK4 substeps of ``T_c/n_sub``).  The batch
 dimension ``B`` (seeds or parameter points) runs through every array; each member draws its
 disturbances from its own seeded stream, so a member's result does not depend on the batch it
 runs in.
@@ -15,25 +16,17 @@ from __future__ import annotations
 import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 
-from uavswarm.models import rk4_substeps
+from uavswarm.plants import Edit, Plant
 
 Array = np.ndarray
 
 
 class SimulationError(RuntimeError):
     """The simulation cannot go on (non-finite state)."""
-
-
-class Plant(Protocol):
-    dim: int
-
-    def rhs(self, x: Array, u: Any, d: Array) -> Array: ...
-    def positions(self, x: Array) -> Array: ...
-    def velocities(self, x: Array, u: Any = None) -> Array: ...
 
 
 StepFn = Callable[[dict, float, Array], tuple[Any, dict, dict[str, Array]]]
@@ -161,19 +154,14 @@ class SimResult:
     stream: str | None = None  # Zarr group holding the full-resolution record, if streamed
 
 
-def apply_gust(plant: Any, x: Array, g: Gust, dim: int) -> Array:
-    """Apply an impulse to the state (position slice and, if the plant has one, velocity)."""
-    x = x.copy()
-    sel = slice(None) if g.agents is None else list(g.agents)
-    if g.dp is not None:
-        x[:, sel, :dim] += np.asarray(g.dp, dtype=float)
-    if g.dv is not None and getattr(plant, "has_velocity_state", False):
-        vs = plant.velocity_slice
-        x[:, sel, vs] += np.asarray(g.dv, dtype=float)
-    return x
+def gust_edit(g: Gust) -> Edit:
+    """The state edit of an impulse (applied by the plant: ``dv`` only where it has a velocity
+    state)."""
+    return Edit(dp=None if g.dp is None else np.asarray(g.dp, dtype=float),
+                dv=None if g.dv is None else np.asarray(g.dv, dtype=float), agents=g.agents)
 
 
-def simulate(plant: Any, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: float, n_sub: int,
+def simulate(plant: Plant, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: float,
              n_steps: int, rngs: Sequence[np.random.Generator], disturbance: Disturbance,
              min_distance: Callable[[Array], Array], d_s: float, record_every: int = 1,
              pre_sample: Callable[[int, float, Array, dict], tuple[Array, dict]] | None = None,
@@ -192,9 +180,9 @@ def simulate(plant: Any, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: float
         raise ValueError(f"the disturbance has noise, so simulate needs one random stream per "
                          f"batch member: got {len(rngs)} for {b}")
     dim = plant.dim
-    h = Tc / n_sub
+    pos = plant.position_cols
     x = np.array(x0, dtype=float)
-    n_d = getattr(plant, "n_d", dim)
+    n_d = plant.n_d
     wind = np.zeros(n_d) if disturbance.wind is None else np.asarray(disturbance.wind, float)
     noise_std = np.broadcast_to(np.asarray(disturbance.input_noise_std, float), (n_d,))
     d_const = np.ascontiguousarray(np.broadcast_to(wind, (b, n, n_d)))
@@ -207,7 +195,7 @@ def simulate(plant: Any, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: float
     for k in range(n_steps + 1):
         t = k * Tc
         while gi < len(gusts) and gusts[gi].t <= t + 1e-12:
-            x = apply_gust(plant, x, gusts[gi], dim)
+            x = plant.apply_edit(x, gust_edit(gusts[gi]))
             gi += 1
         if pre_sample is not None:
             x, ctrl_state = pre_sample(k, t, x, ctrl_state)
@@ -215,7 +203,7 @@ def simulate(plant: Any, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: float
         if disturbance.position_noise_std > 0:
             noise = np.stack([r.standard_normal((n, dim)) for r in rngs])
             x_meas = x.copy()
-            x_meas[..., :dim] += disturbance.position_noise_std * noise
+            x_meas[..., pos] += disturbance.position_noise_std * noise
         u, ctrl_state, sig = step(ctrl_state, t, x_meas)
         dm = min_distance(plant.positions(x))
         dmin[:, k] = dm
@@ -223,7 +211,7 @@ def simulate(plant: Any, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: float
         viol += bad
         first_viol = np.where(bad & np.isnan(first_viol), t, first_viol)
         if k % record_every == 0 or k == n_steps:
-            recorder.append(t, x, sig)
+            recorder.append(t, x, {**sig, **plant.record_extras(x, u)} if plant.extras else sig)
         if progress is not None:
             progress(k)
         if k == n_steps:
@@ -232,10 +220,7 @@ def simulate(plant: Any, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: float
         if np.any(noise_std > 0):
             noise = np.stack([r.standard_normal((n, n_d)) for r in rngs])
             d = d + noise_std * noise
-        if hasattr(plant, "substeps"):
-            x = plant.substeps(x, u, d, h, n_sub)
-        else:
-            x = rk4_substeps(plant.rhs, x, u, d, h, n_sub)
+        x = plant.advance(x, u, d, Tc)
         if not np.all(np.isfinite(x)):
             bad_b, bad_i = np.nonzero(~np.all(np.isfinite(x), axis=-1))
             raise SimulationError(

@@ -95,23 +95,16 @@ def to_dataset(run: Run) -> xr.Dataset:
 
     data: dict[str, Any] = {}
     x = res.x
-    data["position"] = ((*lead, "time", "agent", "axis"), sel(x[..., :dim]))
+    data["position"] = ((*lead, "time", "agent", "axis"), sel(run.plant.positions(x)))
     data["velocity"] = ((*lead, "time", "agent", "axis"), sel(velocities_of(run)))
-    if cfg.stage == "cluster":
-        heading = x[..., 2]
-    elif cfg.stage == "mission":
-        heading = x[..., 4]
-    elif dim == 2:
-        heading = np.arctan2(x[..., 3], x[..., 2])
-    else:
-        heading = None
+    heading = run.plant.headings(x)
     if heading is not None:
         data["heading"] = ((*lead, "time", "agent"), sel(heading))
     t_idx = np.searchsorted(res.t_samples, res.t - 1e-9)
     data["min_distance"] = ((*lead, "time"), sel(res.min_distance[:, t_idx]))
     n_agents = cfg.n_agents
     for key, val in res.signals.items():
-        if key in ("heading",) and "heading" in data:
+        if key in data:  # the plant's velocity extra is the velocity written above
             continue
         shape = val.shape[2:]
         if shape == (n_agents, dim):
@@ -128,7 +121,7 @@ def to_dataset(run: Run) -> xr.Dataset:
         coords["seed"] = np.asarray(run.seeds)
     ds = xr.Dataset(data, coords=coords)
     for name in ds.data_vars:
-        ds[name].attrs["units"] = UNITS.get(name, "")
+        ds[name].attrs["units"] = UNITS.get(name, run.plant.extras.get(name, ""))
         if name in LONG_NAMES:
             ds[name].attrs["long_name"] = LONG_NAMES[name]
     ds["time"].attrs["units"] = "s"
@@ -139,6 +132,7 @@ def to_dataset(run: Run) -> xr.Dataset:
         "stage": cfg.stage,
         "stages": ",".join(run.stage_names),
         "switch_time": json.dumps([None if np.isnan(v) else float(v) for v in run.switch_time]),
+        "plant": run.plant.name,
         "Tc": cfg.time.Tc,
         "n_sub": cfg.time.n_sub,
         "uavswarm_version": __version__,

@@ -1,6 +1,6 @@
 """Scenario -> simulation: initial states, stage wiring and the cruise -> cluster mission.
 
-The mission (SPEC §5) runs the cruise stage (double integrators) until every UAV is within
+The mission runs the cruise stage (double integrators) until every UAV is within
 ``r_switch`` of ``p_O`` (or every ``|s|`` is below a threshold), then hands each batch member
 over to the clustering stage (unicycles) with ``(p, v) -> (p, θ = atan2(v_y, v_x))``.  The batch
 members switch independently: the hybrid plant carries ``[x, y, v_x, v_y, θ]`` and each member's
@@ -19,63 +19,15 @@ from scipy.spatial import cKDTree
 from uavswarm.config import ConfigError, Scenario
 from uavswarm.control.apf import ApfController
 from uavswarm.control.baselines import baselines
-from uavswarm.control.cluster import ClusterController, heading_vector
+from uavswarm.control.cluster import ClusterController
 from uavswarm.control.cruise import CruiseController
 from uavswarm.engine import Disturbance, Gust, SimResult, StreamRecorder, simulate
 from uavswarm.fields import PiecewiseAffine, make_schedule
-from uavswarm.models import (
-    COMPILED_PLANT_UAVS,
-    DoubleIntegrator,
-    Unicycle,
-    double_integrator_rhs,
-    rk4_substeps,
-    unicycle_rhs,
-)
 from uavswarm.neighbors import PairField
 from uavswarm.placement import placement_error
+from uavswarm.plants import Edit, Plant, make_plant
 
 Array = np.ndarray
-
-
-# ------------------------------------------------------------------------------ hybrid plant
-@dataclass(frozen=True)
-class MissionPlant:
-    """Hybrid 2-D plant ``[x, y, v_x, v_y, θ]``.  The command is ``(a (B,N,2), vω (B,N,2),
-    stage (B,))``; disturbance channels ``[a_x, a_y]`` (cruise) and ``[d_x, d_y]`` (cluster)."""
-
-    dim: int = 2
-    has_velocity_state = True
-    velocity_slice = slice(2, 4)
-    n_d = 4
-
-    def rhs(self, x: Array, u: tuple[Array, Array, Array], d: Array) -> Array:
-        a, vw, stage = u
-        cruise = (stage == 0)[:, None, None]
-        di = double_integrator_rhs(x[..., :4], a, d[..., :2])
-        uni = unicycle_rhs(x[..., [0, 1, 4]], vw, d[..., 2:])
-        out_cruise = np.concatenate([di, np.zeros_like(x[..., :1])], axis=-1)
-        out_cluster = np.concatenate([uni[..., :2], np.zeros_like(x[..., 2:4]), uni[..., 2:]],
-                                     axis=-1)
-        return np.where(cruise, out_cruise, out_cluster)
-
-    def positions(self, x: Array) -> Array:
-        return x[..., :2]
-
-    def substeps(self, x: Array, u: tuple[Array, Array, Array], d: Array, h: float,
-                 n_sub: int) -> Array:
-        """``n_sub`` RK4 steps with ``u``, ``d`` held; compiled (:func:`kernels.mission_rk4`,
-        the same stages per member's stage) for large swarms, NumPy otherwise."""
-        if x.shape[0] * x.shape[1] < COMPILED_PLANT_UAVS:
-            return rk4_substeps(self.rhs, x, u, d, h, n_sub)
-        from uavswarm import kernels
-
-        a, vw, stage = u
-        out = np.empty_like(x)
-        kernels.mission_rk4(np.ascontiguousarray(x), np.asarray(a + d[..., :2], dtype=float),
-                            np.ascontiguousarray(vw, dtype=float),
-                            np.ascontiguousarray(d[..., 2:], dtype=float),
-                            np.ascontiguousarray(stage == 0), h, n_sub, out)
-        return out
 
 
 # ------------------------------------------------------------------------------ building blocks
@@ -158,13 +110,15 @@ def _gusts(cfg: Scenario) -> tuple[Gust, ...]:
                  for g in cfg.disturbance.gusts)
 
 
-def disturbance_of(cfg: Scenario, stage: str) -> Disturbance:
+def disturbance_of(cfg: Scenario, plant: Plant) -> Disturbance:
+    """The scenario's disturbances in the units of ``plant``'s channels: accelerations for a
+    plant commanded by acceleration, drift velocities for a unicycle, both for the hybrid."""
     dc = cfg.disturbance
     acc = list(dc.wind_accel) if dc.wind_accel is not None else [0.0] * cfg.dim
     drift = list(dc.wind_drift) if dc.wind_drift is not None else [0.0, 0.0]
-    if stage in ("cruise", "apf", "baseline"):
+    if plant.command == "acceleration":
         wind, std = acc, dc.accel_noise_std
-    elif stage == "cluster":
+    elif plant.command == "unicycle":
         wind, std = drift, dc.drift_noise_std
     else:
         wind = acc + drift
@@ -212,6 +166,7 @@ class Run:
     result: SimResult
     stage_names: tuple[str, ...]
     switch_time: Array  # (B,), NaN if the member never switched (or single stage)
+    plant: Plant
 
 
 CRUISE_SIGNALS = ("s", "a_cmd", "u", "p_ref", "p_des")
@@ -219,15 +174,44 @@ CLUSTER_SIGNALS_VEC = ("force",)
 CLUSTER_SIGNALS_SCALAR = ("alpha_r", "v_cmd", "omega_cmd")
 
 
-def run_scenario(cfg: Scenario, seeds: list[int] | None = None,
+STAGE_PLANTS = {"cruise": "double_integrator", "apf": "double_integrator",
+                "baseline": "double_integrator", "cluster": "unicycle",
+                "mission": "mission_hybrid"}
+"""The plant a stage flies when ``plant.name = "auto"``."""
+
+STAGE_COMMANDS = {"cruise": "acceleration", "apf": "acceleration", "baseline": "acceleration",
+                  "cluster": "unicycle", "mission": "hybrid"}
+"""The command each stage's controller produces (a plant must take it)."""
+
+
+def plant_of(cfg: Scenario) -> Plant:
+    """The plant of ``cfg`` from the :data:`~uavswarm.plants.plants` registry
+    (``[plant] name``, ``"auto"`` = the stage's default, and ``params``)."""
+    name = STAGE_PLANTS[cfg.stage] if cfg.plant.name == "auto" else cfg.plant.name
+    try:
+        plant = make_plant(name, cfg.dim, cfg.time.n_sub, cfg.plant.params)
+    except KeyError as e:
+        raise ConfigError(f"plant.name: {e.args[0]}") from None
+    except (TypeError, ValueError) as e:
+        raise ConfigError(f"plant.params: plant {name!r} rejects them ({e})") from None
+    want = STAGE_COMMANDS[cfg.stage]
+    if plant.command != want:
+        raise ConfigError(f"plant.name = {name!r} takes {plant.command} commands, but stage "
+                          f"{cfg.stage!r} gives {want} commands; pick a plant that takes them")
+    return plant
+
+
+def run_scenario(cfg: Scenario, seeds: list[int] | None = None, plant: Plant | None = None,
                  progress: Any = None, stream_to: str | Path | None = None) -> Run:
-    """Simulate ``cfg`` for each seed (one batch; default ``[cfg.seed]``).
+    """Simulate ``cfg`` for each seed (one batch; default ``[cfg.seed]``) on ``plant`` (default:
+    :func:`plant_of` looks it up from ``cfg.plant``).
 
     With ``stream_to``, the full record streams to a Zarr group there while only every
     ``output.keep_every``-th recorded sample stays in memory (``run.result``, used for the
     summary metrics and plots)."""
     seeds = [cfg.seed] if seeds is None else list(seeds)
-    disturbance = disturbance_of(cfg, cfg.stage)
+    plant = plant_of(cfg) if plant is None else plant
+    disturbance = disturbance_of(cfg, plant)
     noisy = disturbance.is_random
     streams = [seed_streams(s, noisy) for s in seeds]
     ics = [initial_conditions(cfg, init) for init, _ in streams]
@@ -237,34 +221,30 @@ def run_scenario(cfg: Scenario, seeds: list[int] | None = None,
     th0 = np.stack([ic["theta"] for ic in ics])
     field = pair_field_of(cfg)
     b = len(seeds)
-    common = dict(Tc=cfg.time.Tc, n_sub=cfg.time.n_sub, n_steps=cfg.n_steps, rngs=rngs,
+    x0 = plant.init({"p": p0, "v": v0, "theta": th0})
+    common = dict(Tc=cfg.time.Tc, n_steps=cfg.n_steps, rngs=rngs,
                   disturbance=disturbance, min_distance=field.min_distance,
                   d_s=cfg.field.d_s, record_every=cfg.time.record_every, progress=progress,
                   recorder=None if stream_to is None else
                   StreamRecorder(stream_to, keep_every=cfg.output.keep_every))
     switch_time = np.full(b, np.nan)
-    if cfg.stage in ("cruise", "apf", "baseline"):
-        plant = DoubleIntegrator(cfg.dim)
+    if plant.command == "acceleration":
         ctrl = double_integrator_controller(cfg, field)
-        dim = cfg.dim
 
         def step(cs: dict, t: float, x: Array) -> tuple[Any, dict, dict]:
-            return ctrl.step(cs, t, x[..., :dim], x[..., dim:])
+            return ctrl.step(cs, t, plant.positions(x), plant.velocities(x))
 
-        x0 = np.concatenate([p0, v0], axis=-1)
         res = simulate(plant, step, ctrl.init(p0, v0), x0, **common)
-        return Run(cfg, seeds, res, (cfg.stage,), switch_time)
-    if cfg.stage == "cluster":
-        plant_u = Unicycle()
+        return Run(cfg, seeds, res, (cfg.stage,), switch_time, plant)
+    if plant.command == "unicycle":
         ctrl_c = cluster_controller(cfg, field)
 
         def step_c(cs: dict, t: float, x: Array) -> tuple[Any, dict, dict]:
-            return ctrl_c.step(cs, t, x[..., :2], x[..., 2])
+            return ctrl_c.step(cs, t, plant.positions(x), plant.headings(x))
 
-        x0 = np.concatenate([p0, th0[..., None]], axis=-1)
-        res = simulate(plant_u, step_c, ctrl_c.init(p0, th0), x0, **common)
-        return Run(cfg, seeds, res, ("cluster",), switch_time)
-    return _run_mission(cfg, seeds, field, p0, v0, th0, common, switch_time)
+        res = simulate(plant, step_c, ctrl_c.init(p0, th0), x0, **common)
+        return Run(cfg, seeds, res, ("cluster",), switch_time, plant)
+    return _run_mission(cfg, seeds, plant, field, p0, v0, th0, x0, common, switch_time)
 
 
 def switch_due(mode: str, p: Array, v: Array, s: Array, p_o: Array, r_switch: float,
@@ -287,8 +267,8 @@ def switch_due(mode: str, p: Array, v: Array, s: Array, p_o: Array, r_switch: fl
     return rules[mode]
 
 
-def _run_mission(cfg: Scenario, seeds: list[int], field: PairField, p0: Array, v0: Array,
-                 th0: Array, common: dict, switch_time: Array) -> Run:
+def _run_mission(cfg: Scenario, seeds: list[int], plant: Plant, field: PairField, p0: Array,
+                 v0: Array, th0: Array, x0: Array, common: dict, switch_time: Array) -> Run:
     cruise = cruise_controller(cfg, field)
     cluster = cluster_controller(cfg, field)
     p_o = np.asarray(cfg.field.p_o, float)
@@ -305,13 +285,12 @@ def _run_mission(cfg: Scenario, seeds: list[int], field: PairField, p0: Array, v
         go = go & (stage == 0) & (k > 0)
         if not np.any(go):
             return x, cs
-        x = x.copy()
-        v = x[go][..., 2:4]
+        v = plant.velocities(x[go])
         speed = np.linalg.norm(v, axis=-1)
-        rel = p_o - x[go][..., :2]
+        rel = p_o - plant.positions(x[go])
         theta = np.where(speed > 1e-9, np.arctan2(v[..., 1], v[..., 0]),
                          np.arctan2(rel[..., 1], rel[..., 0]))
-        x[go, :, 4] = theta
+        x = plant.apply_edit(x, Edit(heading=theta, members=go))
         new_stage = stage.copy()
         new_stage[go] = 1
         switch_time[go] = t
@@ -319,7 +298,7 @@ def _run_mission(cfg: Scenario, seeds: list[int], field: PairField, p0: Array, v
 
     def step(cs: dict, t: float, x: Array) -> tuple[Any, dict, dict]:
         stage = cs["stage"]
-        p, v, th = x[..., :2], x[..., 2:4], x[..., 4]
+        p, v, th = plant.positions(x), plant.velocities(x), plant.headings(x)
         sig: dict[str, Array] = {}
         a = np.zeros((b, n, 2))
         vw = np.zeros((b, n, 2))
@@ -349,20 +328,13 @@ def _run_mission(cfg: Scenario, seeds: list[int], field: PairField, p0: Array, v
 
     cs0 = {"stage": np.zeros(b, dtype=int), "cruise": cruise.init(p0, v0),
            "cluster": cluster.init(p0, th0), "last_s": np.full((b, n, 2), np.inf)}
-    heading0 = np.arctan2(v0[..., 1], v0[..., 0])
-    x0 = np.concatenate([p0, v0, heading0[..., None]], axis=-1)
-    res = simulate(MissionPlant(), step, cs0, x0, pre_sample=pre_sample, **common)
-    return Run(cfg, seeds, res, ("cruise", "cluster"), switch_time)
+    res = simulate(plant, step, cs0, x0, pre_sample=pre_sample, **common)
+    return Run(cfg, seeds, res, ("cruise", "cluster"), switch_time, plant)
 
 
 def velocities_of(run: Run) -> Array:
-    """Velocity vectors ``(B, T, N, 2|3)`` of every recorded sample."""
-    x, sig = run.result.x, run.result.signals
-    cfg = run.cfg
-    if cfg.stage in ("cruise", "apf", "baseline"):
-        return x[..., cfg.dim:]
-    if cfg.stage == "cluster":
-        return sig["v_cmd"][..., None] * heading_vector(x[..., 2])
-    stage = run.result.signals["stage"][..., None, None]
-    v_cl = run.result.signals["v_cmd"][..., None] * heading_vector(x[..., 4])
-    return np.where(stage == 0, x[..., 2:4], np.nan_to_num(v_cl))
+    """Velocity vectors ``(B, T, N, 2|3)`` of every recorded sample: the plant's recorded
+    ``velocity`` extra where it records one, else its velocity columns."""
+    if "velocity" in run.result.signals:
+        return run.result.signals["velocity"]
+    return run.plant.velocities(run.result.x)

@@ -215,7 +215,7 @@ def cruise_chattering(ctx: Context) -> dict[str, Array]:
 def context(run: Run) -> Context:
     cfg = run.cfg
     res = run.result
-    p = res.x[..., : cfg.dim]
+    p = run.plant.positions(res.x)
     b, t_n = p.shape[:2]
     if cfg.stage == "mission":
         stage = res.signals["stage"]

@@ -34,8 +34,8 @@ from uavswarm.control.apf import ApfController
 from uavswarm.engine import Disturbance, simulate
 from uavswarm.fields import PiecewiseAffine, make_schedule, pair_geometry
 from uavswarm.mission import spaced_uniform
-from uavswarm.models import DoubleIntegrator
 from uavswarm.neighbors import PairField
+from uavswarm.plants import DoubleIntegrator
 
 Array = np.ndarray
 
@@ -253,9 +253,9 @@ def kick_experiment(schedule_name: str, seeds: list[int] | range, *,
     field = PairField(sch, backend="allpairs")
     ctrl = ApfController(field, p_o, k_a, c)
     n_steps = round(duration / Tc)
-    res = simulate(DoubleIntegrator(2), lambda cs, t, x: ctrl.step(cs, t, x[..., :2],
-                                                                   x[..., 2:]),
-                   {}, x0, Tc=Tc, n_sub=n_sub, n_steps=n_steps,
+    res = simulate(DoubleIntegrator(2, n_sub=n_sub),
+                   lambda cs, t, x: ctrl.step(cs, t, x[..., :2], x[..., 2:]), {}, x0,
+                   Tc=Tc, n_steps=n_steps,
                    rngs=[np.random.default_rng(s) for s in seeds], disturbance=Disturbance(),
                    min_distance=field.min_distance, d_s=prm["d_s"])
     t = res.t
