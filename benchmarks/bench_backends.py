@@ -5,7 +5,7 @@ For batches of ``B`` swarms of ``N`` UAVs on a jittered lattice at three spacing
 where every pair interacts and a grid cannot prune), time what the engine asks of the pair
 field per control sample: one repulsion plus one minimum distance, on every backend (forces
 checked equal).  Report the fastest, the auto choice and its regret ``t_auto / t_best``.  The
-constants of :data:`uavswarm.neighbors.COST_MODEL` are a fit to this table.
+constants of :data:`uavswarm.pairs.COST_MODEL` are a fit to this table.
 
     .venv/bin/python -m benchmarks.bench_backends [--quick]
 """
@@ -19,7 +19,7 @@ import numpy as np
 
 from benchmarks.common import jittered_lattice, print_table, timeit
 from uavswarm.fields import make_schedule
-from uavswarm.neighbors import backends, choose_backend
+from uavswarm.pairs import backends, choose_backend
 
 SPACINGS = {"paper": 2.5, "sparse": 4.5, "compact": None}
 """Lattice pitch [m]; ``None``: a pitch that puts the whole swarm inside ``0.7 d_0``."""

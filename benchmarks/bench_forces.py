@@ -13,7 +13,7 @@ from benchmarks import reference as ref
 from benchmarks.common import DENSITIES, jittered_lattice, print_table, timeit
 from uavswarm.control.cluster import ClusterController
 from uavswarm.fields import make_schedule
-from uavswarm.neighbors import PairField
+from uavswarm.pairs import PairField
 from uavswarm.plants import Unicycle
 
 TC, N_SUB = 0.05, 4

@@ -13,7 +13,7 @@ import numpy as np
 from benchmarks.common import print_table
 from uavswarm.config import load_scenario
 from uavswarm.mission import run_scenario
-from uavswarm.neighbors import choose_backend
+from uavswarm.pairs import choose_backend
 
 REPEATS = 3
 """The batched run (auto backend) and VMAS's stepping are each timed this many times (median)."""

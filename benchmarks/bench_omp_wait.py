@@ -22,7 +22,7 @@ _CHILD = """
 import json, sys, numpy as np
 from benchmarks.common import timeit
 from uavswarm.fields import make_schedule
-from uavswarm.neighbors import backends
+from uavswarm.pairs import backends
 sch = make_schedule("segmented")
 out = {}
 for b, n in json.loads(sys.argv[1]):

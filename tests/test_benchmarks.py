@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from uavswarm.neighbors import choose_backend
+from uavswarm.pairs import choose_backend
 
 ROOT = Path(__file__).resolve().parents[1]
 

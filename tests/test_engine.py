@@ -12,7 +12,7 @@ from uavswarm.models import (
     saturate_norm,
     unicycle_rhs,
 )
-from uavswarm.neighbors import PairField
+from uavswarm.pairs import PairField
 from uavswarm.plants import DoubleIntegrator, Unicycle
 
 

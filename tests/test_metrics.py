@@ -292,7 +292,7 @@ def test_registry() -> None:
                  "algebraic_connectivity", "order_parameter", "order_parameter_headings",
                  "pair_distance_sum"):
         assert name in m.metric_functions
-    assert m.metric_functions["clustering_metric"] is m.clustering_metric
+    assert m.metric_functions["clustering_metric"].fn is m.clustering_metric
     with pytest.raises(KeyError, match="cohesion_radius"):
         m.metric_functions["nope"]
     with pytest.raises(ValueError, match="already registered"):

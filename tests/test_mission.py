@@ -8,7 +8,7 @@ import pytest
 from uavswarm import metrics
 from uavswarm.config import load_scenario
 from uavswarm.mission import run_scenario, spaced_uniform
-from uavswarm.neighbors import choose_backend
+from uavswarm.pairs import choose_backend
 from uavswarm.placement import max_spaced_uniform
 from uavswarm.summary import summarize
 

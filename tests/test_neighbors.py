@@ -18,7 +18,7 @@ from uavswarm.models import (
     rk4_step,
     unicycle_rhs,
 )
-from uavswarm.neighbors import (
+from uavswarm.pairs import (
     PairField,
     backend_cost_ms,
     backends,

@@ -79,11 +79,11 @@ def test_scenario_picks_a_registered_plant_by_name():
 
 
 def test_plant_errors_are_one_line_config_errors():
-    with pytest.raises(ConfigError, match="plant.name.*unknown plant; allowed: auto"):
+    with pytest.raises(ConfigError, match=r"plant\.name.*unknown plant; allowed: auto"):
         load_scenario(preset="paper-cruise", overrides=['plant.name="nope"'])
     cfg = load_scenario(preset="paper-cruise", overrides=['plant.name="unicycle"'])
-    with pytest.raises(ConfigError, match="takes unicycle commands.*gives acceleration"):
+    with pytest.raises(ConfigError, match=r"takes unicycle commands.*gives acceleration"):
         plant_of(cfg)
     cfg = load_scenario(preset="paper-cruise", overrides=["plant.params.bogus=1"])
-    with pytest.raises(ConfigError, match="plant.params"):
+    with pytest.raises(ConfigError, match=r"plant\.params"):
         plant_of(cfg)

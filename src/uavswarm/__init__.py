@@ -3,8 +3,9 @@ oscillating -- the method of Li, Fu, Gao & Li, "Control of UAV Swarms to Cruise 
 Considering Rhythmless Coupled Oscillation", Drones 2025, 9(4), 271, with the classical
 alternatives to compare it against.
 
-Layers (docs/architecture.md): core math (fields, reaching, models, control, metrics,
-stability) -> engine (engine, neighbors) -> edges (config, mission, io, summary, viz, cli).
+Layers (docs/architecture.md): core (fields, reaching, models, plants, pairs, control,
+metrics, stability; numba kernels beneath) -> engine (engine) -> edges (config, mission,
+plugins, io, summary, viz, cli).  No core module imports the engine or an edge module.
 """
 
 from importlib.metadata import PackageNotFoundError, version

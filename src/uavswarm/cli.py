@@ -38,6 +38,21 @@ def fail(msg: str, code: int = 2) -> None:
     raise typer.Exit(code)
 
 
+PLUGIN_HELP = ("import MODULE first (it registers reaching laws, plants, baselines, metrics, "
+               "...), repeatable")
+
+
+def load_cli_plugins(modules: list[str] | None) -> list[str]:
+    """Import the entry-point plug-ins and the ``--plugin`` modules; exit 2 if one fails."""
+    from uavswarm.plugins import PluginError, load_for_cli
+
+    try:
+        return load_for_cli(modules)
+    except PluginError as e:
+        fail(f"--plugin: {e}")
+    return []
+
+
 def prepare_out(out: Path) -> Path:
     """Check ``--out`` is (or can be made) a writable directory, before any work is done."""
     if out.exists() and not out.is_dir():
@@ -105,6 +120,8 @@ def run(
     plots: Annotated[bool | None, typer.Option(help="write plots (default: output.plots)")]
     = None,
     quiet: Annotated[bool, typer.Option(help="no progress bar")] = False,
+    plugin: Annotated[list[str] | None, typer.Option(
+        "--plugin", help=PLUGIN_HELP)] = None,
 ) -> None:
     """Run a scenario; write trajectory, metrics.json, config.toml and plots into --out."""
     from uavswarm.engine import SimulationError
@@ -114,8 +131,9 @@ def run(
 
     if file is None and preset is None:
         fail("give a scenario FILE or --preset NAME (see `uavswarm presets`)")
+    load_cli_plugins(plugin)
     try:
-        cfg = load_scenario(file, preset, set_ or [])
+        cfg = load_scenario(file, preset, set_ or [], plugins=plugin or [])
     except ConfigError as e:
         fail(str(e))
     out = prepare_out(out)

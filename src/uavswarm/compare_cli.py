@@ -34,6 +34,8 @@ def compare_cmd(
     workers: Annotated[int | None, typer.Option(
         help="local Dask worker processes (default: one per core)")] = None,
     progress: Annotated[bool, typer.Option(help="show the progress bar")] = True,
+    plugin: Annotated[list[str] | None, typer.Option(
+        "--plugin", help="import MODULE first, here and on every worker, repeatable")] = None,
 ) -> None:
     """Run every method on the standard scenarios (on the sweep engine) and write the table
     (CSV and Markdown: every SPEC §7 metric, mean and 95 % interval over seeds, FAIL markers)
@@ -45,12 +47,15 @@ def compare_cmd(
             return None
         return [x.strip() for item in items for x in item.split(",") if x.strip()]
 
+    from uavswarm.plugins import load_for_cli
+
     try:
+        load_for_cli(plugin)
         if workers is not None and workers < 1:
             raise ConfigError(f"--workers {workers}: must be >= 1")
         sel = select(split(methods), split(scenario), seeds)
         rep = run_compare(sel, out, workers=workers, progress=progress)
-    except ConfigError as e:
+    except (ConfigError, ImportError) as e:  # a PluginError is an ImportError
         typer.echo(f"error: {e}", err=True)
         raise typer.Exit(EXIT_INPUT) from None
     typer.echo(f"compare: {rep.sweep_line}")

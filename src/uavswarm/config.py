@@ -440,8 +440,10 @@ def build_scenario(data: dict[str, Any], source: str = "config") -> Scenario:
 
 
 def load_scenario(path: str | Path | None = None, preset: str | None = None,
-                  overrides: list[str] | None = None) -> Scenario:
-    """Scenario from a TOML file or a preset, with ``key=value`` overrides applied on top."""
+                  overrides: list[str] | None = None, plugins: list[str] | None = None
+                  ) -> Scenario:
+    """Scenario from a TOML file or a preset, with ``key=value`` overrides applied on top and
+    ``plugins`` (e.g. from ``--plugin``) added to its ``plugins`` list."""
     if path is not None and preset is not None:
         raise ConfigError("give either a scenario FILE or --preset, not both")
     data: dict[str, Any] = {}
@@ -459,6 +461,9 @@ def load_scenario(path: str | Path | None = None, preset: str | None = None,
     if overrides:
         data = apply_overrides(data, overrides)
         source = f"{source} with --set"
+    if plugins:
+        have = list(data.get("plugins", []) or [])
+        data = {**data, "plugins": have + [m for m in plugins if m not in have]}
     return build_scenario(data, source)
 
 

@@ -8,7 +8,10 @@ disturbances from its own seeded stream, so a member's result does not depend on
 runs in.
 
 Events: the minimum pairwise distance is checked at every control sample and a violation of
-``d_s`` is counted (collision); a non-finite state stops the run with :class:`SimulationError`.
+``d_s`` is counted (collision).  A batch member whose state goes non-finite is marked failed
+(``events["failed"]``, ``"failure_time"``, ``"failure_reason"``) and frozen at its last finite
+state while the others run on (every pair backend keeps a member's NaN to that member); only
+when every member has failed does the run stop with :class:`SimulationError`.
 """
 
 from __future__ import annotations
@@ -172,8 +175,9 @@ def simulate(plant: Plant, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: flo
 
     ``rngs``: one disturbance stream per batch member, drawn from only if
     ``disturbance.is_random`` (may be empty otherwise).  ``pre_sample(k, t, x, ctrl_state) ->
-    (x, ctrl_state)`` runs before each sample (stage switches and hand-offs).  Raises
-    :class:`SimulationError` on a non-finite state.
+    (x, ctrl_state)`` runs before each sample (stage switches and hand-offs).  A member whose
+    state goes non-finite is frozen and reported in ``events``; raises
+    :class:`SimulationError` when every member has.
     """
     b, n, _ = x0.shape
     if disturbance.is_random and len(rngs) != b:
@@ -192,6 +196,9 @@ def simulate(plant: Plant, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: flo
     dmin = np.empty((b, n_steps + 1))
     viol = np.zeros(b, dtype=int)
     first_viol = np.full(b, np.nan)
+    failed = np.zeros(b, dtype=bool)
+    failure_time = np.full(b, np.nan)
+    failure_reason = [""] * b
     for k in range(n_steps + 1):
         t = k * Tc
         while gi < len(gusts) and gusts[gi].t <= t + 1e-12:
@@ -220,13 +227,23 @@ def simulate(plant: Plant, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: flo
         if np.any(noise_std > 0):
             noise = np.stack([r.standard_normal((n, n_d)) for r in rngs])
             d = d + noise_std * noise
-        x = plant.advance(x, u, d, Tc)
-        if not np.all(np.isfinite(x)):
-            bad_b, bad_i = np.nonzero(~np.all(np.isfinite(x), axis=-1))
-            raise SimulationError(
-                f"non-finite state at t = {t + Tc:.3f} s (batch member(s) "
-                f"{sorted(set(bad_b.tolist()))[:5]}, UAV(s) {sorted(set(bad_i.tolist()))[:5]}): "
-                "the closed loop diverged; lower the gains or Tc, or raise n_sub")
+        x_next = plant.advance(x, u, d, Tc)
+        finite = np.isfinite(x_next).all(axis=-1)  # (B, N)
+        newly = ~finite.all(axis=-1) & ~failed
+        for bb in np.flatnonzero(newly):
+            uavs = np.flatnonzero(~finite[bb])
+            failure_time[bb] = t + Tc
+            failure_reason[bb] = (f"non-finite state at t = {t + Tc:.3f} s (UAV(s) "
+                                  f"{uavs[:5].tolist()}): the closed loop diverged")
+        failed |= newly
+        if failed.any():
+            if failed.all():
+                first = int(np.nanargmin(failure_time))
+                raise SimulationError(
+                    f"every batch member diverged (first, member {first}: "
+                    f"{failure_reason[first]}); lower the gains or Tc, or raise n_sub")
+            x_next[failed] = x[failed]  # a failed member stays frozen at its last finite state
+        x = x_next
     rec_t, rec_x, rec_sig = recorder.close()
     return SimResult(
         t=rec_t,
@@ -234,6 +251,8 @@ def simulate(plant: Plant, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: flo
         signals=rec_sig,
         min_distance=dmin,
         t_samples=np.arange(n_steps + 1) * Tc,
-        events={"violation_samples": viol, "first_violation_time": first_viol},
+        events={"violation_samples": viol, "first_violation_time": first_viol,
+                "failed": failed, "failure_time": failure_time,
+                "failure_reason": failure_reason},
         stream=recorder.path if isinstance(recorder, StreamRecorder) else None,
     )

@@ -49,6 +49,27 @@ def khatib_f(d: Array, d0: float) -> Array:
     return np.where(d <= d0, f, 0.0)
 
 
+def pair_weight(eta, inv_d, inv_d0):  # scalars (in numba) or arrays
+    """The pair law: Khatib weight with a coefficient, Eqs. (5) and (44), reconstructed:
+
+        w(d) = η(d) f(d) / d = η (1/d - 1/d_0) / d³,   F_rep,ij = w(d_ij) (p_i - p_j),
+
+    from ``eta = η(d)``, ``inv_d = 1/d`` and ``inv_d0 = 1/d_0``, for ``d ≤ d_0`` (the caller
+    zeroes ``d > d_0``).  Plain arithmetic on scalars or arrays: the NumPy functions here call
+    it and every numba pair kernel compiles this same function (:mod:`uavswarm.kernels`,
+    ``njit(inline="always")``), so the law is written once."""
+    return eta * (inv_d - inv_d0) * (inv_d * inv_d * inv_d)
+
+
+def khatib_weight(d: Array, schedule: PiecewiseAffine) -> Array:
+    """:func:`pair_weight` of distances ``d`` (any shape) under ``schedule``: ``η(d) f(d)/d``,
+    ``0`` for ``d > d_0`` and for ``d = inf`` (the diagonal of :func:`pair_geometry`)."""
+    d = np.asarray(d, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        w = pair_weight(schedule(d), 1.0 / d, 1.0 / schedule.d0)
+    return np.where(d <= schedule.d0, w, 0.0)
+
+
 def khatib_f_prime(d: Array, d0: float) -> Array:
     """Derivative of :func:`khatib_f`, Eq. (11), reconstructed:
     ``f'(d) = -(3/d⁴ - 2/(d_0 d³))`` for ``d ≤ d_0``, ``0`` beyond."""
@@ -241,20 +262,16 @@ def pair_repulsion(p: Array, schedule: PiecewiseAffine) -> Array:
     """Pair forces ``F_rep,ij = η(d_ij) f(d_ij) n_ij``, Eq. (5) with Eq. (44), shape
     ``(..., N, N, dim)``; ``F_rep,ij = -F_rep,ji``."""
     diff, d = pair_geometry(p)
-    w = schedule(d) * khatib_f(d, schedule.d0) / d  # η f / d, zero on the diagonal (d = inf)
-    w = np.where(np.isfinite(d), w, 0.0)
-    return w[..., None] * diff
+    return khatib_weight(d, schedule)[..., None] * diff
 
 
 def repulsion(p: Array, schedule: PiecewiseAffine) -> Array:
     """Net repulsion on each UAV, ``Σ_j η(d_ij) f(d_ij) n_ij`` (all pairs), ``(..., N, dim)``.
 
-    Exact O(N²) evaluation; :mod:`uavswarm.neighbors` gives the same sums in O(N) for large N.
+    Exact O(N²) evaluation; :mod:`uavswarm.pairs` gives the same sums in O(N) for large N.
     """
     diff, d = pair_geometry(p)
-    w = schedule(d) * khatib_f(d, schedule.d0) / d
-    w = np.where(np.isfinite(d), w, 0.0)
-    return np.einsum("...ij,...ijk->...ik", w, diff)
+    return np.einsum("...ij,...ijk->...ik", khatib_weight(d, schedule), diff)
 
 
 def net_force(p: Array, p_o: Array, k_a: float, schedule: PiecewiseAffine) -> Array:
@@ -272,11 +289,17 @@ def swarm_potential(p: Array, p_o: Array, k_a: float, schedule: PiecewiseAffine)
                                                                        axis=-1)
 
 
+def apf_law(force: Array, v: Array, c: float, m: float = 1.0) -> Array:
+    """Second-order APF swarm, Eq. (6), reconstructed [R-high] (without the disturbance):
+    ``m p̈_i = F_i - c ṗ_i`` with the net virtual force ``F_i = F_att,i + Σ_j F_rep,ij``;
+    returns ``p̈``."""
+    return (force - c * v) / m
+
+
 def apf_acceleration(p: Array, v: Array, p_o: Array, k_a: float, schedule: PiecewiseAffine,
                      c: float, m: float = 1.0) -> Array:
-    """Second-order APF swarm, Eq. (6), reconstructed [R-high] (without the disturbance):
-    ``m p̈_i = F_att,i + Σ_j F_rep,ij - c ṗ_i``; returns ``p̈``."""
-    return (net_force(p, p_o, k_a, schedule) - c * v) / m
+    """:func:`apf_law` with the all-pairs :func:`net_force` of ``p``."""
+    return apf_law(net_force(p, p_o, k_a, schedule), v, c, m)
 
 
 def pair_jacobian(diff: Array, d: Array, schedule: PiecewiseAffine) -> Array:
@@ -293,7 +316,7 @@ def pair_jacobian(diff: Array, d: Array, schedule: PiecewiseAffine) -> Array:
     n = diff / dd[..., None]
     eta = schedule(dd)
     radial = eta * khatib_f_prime(dd, d0) + schedule.derivative(dd) * khatib_f(dd, d0)
-    trans = eta * khatib_f(dd, d0) / dd
+    trans = khatib_weight(dd, schedule)
     radial = np.where(finite, radial, 0.0)
     trans = np.where(finite, trans, 0.0)
     dim = diff.shape[-1]

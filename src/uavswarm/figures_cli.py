@@ -25,14 +25,22 @@ def figures_cmd(
     docs: Annotated[Path | None, typer.Option("--docs", help="also copy the figures to "
                                               "DOCS/img/results and write DOCS/results.md")
                     ] = None,
+    plugin: Annotated[list[str] | None, typer.Option(
+        "--plugin", help="import MODULE first, here and on every worker, repeatable")] = None,
 ) -> None:
     """Run the paper-reproduction experiments (Figs. 4-5, Table 2, Proposition 1, cruise,
     cluster, mission, Monte-Carlo and regime maps) and write OUT/summary.json."""
     from rich.console import Console
 
     from uavswarm.figures import run_all, write_docs
+    from uavswarm.plugins import PluginError, load_for_cli
 
     console = Console(stderr=True)
+    try:
+        load_for_cli(plugin)
+    except PluginError as e:
+        console.print(f"[red]error:[/] --plugin: {e}")
+        raise typer.Exit(2) from None
     if out.exists() and not out.is_dir():
         console.print(f"[red]error:[/] --out {str(out)!r} is a file; give a directory")
         raise typer.Exit(2)

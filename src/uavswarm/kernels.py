@@ -40,9 +40,13 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 import numpy as np
 from numba import njit, prange
 
+from uavswarm.fields import pair_weight
+
 Array = np.ndarray
 
 _OPTS = {"cache": True, "nogil": True, "error_model": "numpy"}
+_pair_law = njit(inline="always", **_OPTS)(pair_weight)
+"""The pair law :func:`uavswarm.fields.pair_weight`, compiled into every pair kernel."""
 MARGIN = 1.0 + 1e-6
 """Relative margin of the cell side over the search radius."""
 REACH = 2
@@ -288,8 +292,7 @@ def _repulsion_cells_3d(keys, ps, ncell, cell_b, cell_lo, cell_hi, reach, edges,
                         d = math.sqrt(d2)
                         if d <= d0:
                             inv = 1.0 / d
-                            w = _eta(d, edges, a, b, lut, inv_bw) * (inv - inv_d0) * (
-                                inv * inv * inv)
+                            w = _pair_law(_eta(d, edges, a, b, lut, inv_bw), inv, inv_d0)
                             ax += w * dx
                             ay += w * dy
                             az += w * dz
@@ -356,8 +359,7 @@ def _repulsion_newton_2d(keys, ps, ncell, reach, edges, a, b, lut, inv_bw, d0, o
                         d = math.sqrt(d2)
                         if d <= d0:
                             inv = 1.0 / d
-                            w = _eta(d, edges, a, b, lut, inv_bw) * (inv - inv_d0) * (
-                                inv * inv * inv)
+                            w = _pair_law(_eta(d, edges, a, b, lut, inv_bw), inv, inv_d0)
                             fx = w * dx
                             fy = w * dy
                             ax += fx
@@ -851,7 +853,7 @@ def _pair_weight(d, edges, a, b, lut, inv_bw, short, d0):
     the NumPy backend's arithmetic, in its operation order)."""
     inv = 1.0 / d
     eta = _eta_count(d, edges, a, b) if short else _eta(d, edges, a, b, lut, inv_bw)
-    w = eta * (inv - 1.0 / d0) * (inv * inv * inv)
+    w = _pair_law(eta, inv, 1.0 / d0)
     return 0.0 if d > d0 else w
 
 

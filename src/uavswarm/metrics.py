@@ -20,6 +20,8 @@ from __future__ import annotations
 import contextlib
 import warnings
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy import signal, sparse
@@ -31,8 +33,28 @@ from uavswarm.registry import Registry
 
 Array = np.ndarray
 
-metric_functions: Registry[Callable[..., Array]] = Registry("metric")
-"""Snapshot metrics ``fn(p, **kw) -> (...)`` by name; users may register their own."""
+@dataclass(frozen=True)
+class Metric:
+    """A registered snapshot metric: ``fn(snapshot, **kw) -> (...)`` of the positions
+    (``of = "p"``) or velocities (``of = "v"``) ``(..., N, dim)``.  With ``summary = "key"``,
+    :func:`uavswarm.summary.summarize` writes ``key`` = ``fn`` of each member's final snapshot
+    (the built-ins are summarised by their own windowed entries and leave it ``None``)."""
+
+    name: str
+    fn: Callable[..., Array]
+    of: str = "p"
+    summary: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.of not in ("p", "v"):
+            raise ValueError(f"metric {self.name!r}: of = {self.of!r}, allowed 'p' or 'v'")
+
+    def __call__(self, *args: Any, **kw: Any) -> Array:
+        return self.fn(*args, **kw)
+
+
+metric_functions: Registry[Metric] = Registry("metric", make=Metric)
+"""Snapshot metrics by name: ``@metric_functions.register(name, of="p", summary=None)``."""
 
 _BLOCK_ELEMENTS = 4_000_000
 """Target size (number of float64 values) of one temporary block in the chunked kernels."""
@@ -706,6 +728,7 @@ def time_to_cluster(p: Array, t: Array, p_o: Array, radius: float) -> Array:
 
 
 __all__ = [
+    "Metric",
     "algebraic_connectivity",
     "clustering_metric",
     "clustering_metric_mean",

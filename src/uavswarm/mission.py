@@ -23,7 +23,7 @@ from uavswarm.control.cluster import ClusterController
 from uavswarm.control.cruise import CruiseController
 from uavswarm.engine import Disturbance, Gust, SimResult, StreamRecorder, simulate
 from uavswarm.fields import PiecewiseAffine, make_schedule
-from uavswarm.neighbors import PairField
+from uavswarm.pairs import PairField
 from uavswarm.placement import placement_error
 from uavswarm.plants import Edit, Plant, make_plant
 

@@ -9,8 +9,10 @@ A plug-in is an importable module; importing it registers its entries.  Three wa
   :func:`load_entry_points`, which the command line calls once at start).
 
 A sweep imports the same modules on every Dask worker before it runs a case
-(:func:`uavswarm.sweep_exec.PluginLoader`), so a sweep over a user's law runs on workers that
-never saw the command line.
+(every task carries the driver's :func:`loaded` list and ``uavswarm.sweep.run_task`` imports
+it before it validates the case), so a sweep over a user's law runs on workers that never saw
+the command line.  A module must be importable on the workers: from the working directory (a
+local cluster) or installed (a remote one).
 """
 
 from __future__ import annotations
@@ -54,6 +56,12 @@ def load_entry_points() -> list[str]:
     """Import the modules advertised in the ``uavswarm.plugins`` entry-point group."""
     names = [ep.value.split(":")[0] for ep in entry_points(group=ENTRY_POINT_GROUP)]
     return load_plugins(names)
+
+
+def load_for_cli(modules: Iterable[str] | None) -> list[str]:
+    """What every command does first: the entry-point plug-ins, then ``--plugin`` modules."""
+    load_entry_points()
+    return load_plugins(modules or [])
 
 
 def loaded() -> list[str]:

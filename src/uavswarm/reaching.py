@@ -25,6 +25,8 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 from scipy import integrate
 
+from uavswarm.registry import Registry
+
 Array = np.ndarray
 
 
@@ -47,35 +49,13 @@ class ReachingLaw:
         return self.fn(s, **params)
 
 
-class _LawRegistry:
-    def __init__(self) -> None:
-        self._laws: dict[str, ReachingLaw] = {}
-
-    def register(self, name: str, *, params: type[LawParams], stateful: bool = False
-                 ) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
-        def deco(fn: Callable[..., Any]) -> Callable[..., Any]:
-            if name in self._laws:
-                raise ValueError(f"reaching law {name!r} is already registered")
-            self._laws[name] = ReachingLaw(name, fn, params, stateful)
-            return fn
-
-        return deco
-
-    def __getitem__(self, name: str) -> ReachingLaw:
-        try:
-            return self._laws[name]
-        except KeyError:
-            raise KeyError(f"unknown reaching law {name!r}; available: "
-                           f"{', '.join(sorted(self._laws))}") from None
-
-    def __contains__(self, name: object) -> bool:
-        return name in self._laws
-
-    def names(self) -> list[str]:
-        return sorted(self._laws)
+def _law(name: str, fn: Callable[..., Any], *, params: type[LawParams], stateful: bool = False
+         ) -> ReachingLaw:
+    return ReachingLaw(name, fn, params, stateful)
 
 
-reaching_laws = _LawRegistry()
+reaching_laws: Registry[ReachingLaw] = Registry("reaching law", make=_law)
+"""Reaching laws by name: ``@reaching_laws.register(name, params=Model, stateful=False)``."""
 
 
 def validate_law(name: str, params: dict[str, Any]) -> LawParams:

@@ -42,6 +42,7 @@ from uavswarm.fields import (
     PiecewiseAffine,
     khatib_f,
     khatib_f_prime,
+    khatib_weight,
     net_force,
     pair_geometry,
     pair_jacobian,
@@ -70,8 +71,7 @@ def transverse_stiffness(d: Array, schedule: PiecewiseAffine) -> Array:
     ``τ(d) = -η(d) f(d)/d``, **negative** for ``d < d_0`` (-15.4 at ``d = 0.5``, -0.93 at
     ``d = 1`` for ``η = 1``, ``d_0 = 14.3``): a pair alone pushes a sideways perturbation further
     sideways."""
-    d = np.asarray(d, dtype=float)
-    return -schedule(d) * khatib_f(d, schedule.d0) / d
+    return -khatib_weight(d, schedule)
 
 
 # --------------------------------------------------------------------------------------------

@@ -17,7 +17,9 @@ recorded trajectory by the array functions of :mod:`uavswarm.metrics`; windows (
   (deviation energy, Olfati-Saber's ``r = 1.2 d``) times the final mean nearest-neighbour
   distance, which is also the reference spacing ``d`` of the deviation energy.
 
-Users add entries with :func:`register_summary`: a function ``(ctx) -> dict[str, array (B,)]``.
+Users add entries with :func:`register_summary`: a function ``(ctx) -> dict[str, array (B,)]``
+(registry :data:`summary_entries`), or register a snapshot metric in
+:data:`uavswarm.metrics.metric_functions` with a ``summary`` key.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ import numpy as np
 
 from uavswarm import metrics as M
 from uavswarm.mission import Run, velocities_of
+from uavswarm.registry import Registry
 
 Array = np.ndarray
 
@@ -46,13 +49,14 @@ class Context:
     final_stage: Array  # (B, T) bool: sample belongs to the final stage
 
 
-_entries: list[Callable[[Context], dict[str, Array]]] = []
+SummaryEntry = Callable[[Context], dict[str, Array]]
+summary_entries: Registry[SummaryEntry] = Registry("summary entry")
+"""Summary entries ``(ctx) -> {name: (B,)}`` by name, computed in registration order."""
 
 
-def register_summary(fn: Callable[[Context], dict[str, Array]]) -> Callable[[Context], dict]:
-    """Add a summary entry (decorator)."""
-    _entries.append(fn)
-    return fn
+def register_summary(fn: SummaryEntry) -> SummaryEntry:
+    """Add a summary entry under its function's name (decorator)."""
+    return summary_entries.register(fn.__name__, fn)
 
 
 def _masked(x: Array, mask: Array) -> Array:
@@ -91,6 +95,14 @@ def safety(ctx: Context) -> dict[str, Array]:
     count, first = M.safety_violations(res.min_distance, d_s, res.t_samples)
     return {"min_distance": np.min(res.min_distance, axis=-1),
             "collision_samples": count.astype(float), "first_collision_time": first}
+
+
+@register_summary
+def failure(ctx: Context) -> dict[str, Array]:
+    """``failed`` (1 if the member's state went non-finite; it was frozen there) and the time
+    it did (NaN otherwise)."""
+    ev = ctx.run.result.events
+    return {"failed": np.asarray(ev["failed"], dtype=float), "failure_time": ev["failure_time"]}
 
 
 @register_summary
@@ -212,6 +224,15 @@ def cruise_chattering(ctx: Context) -> dict[str, Array]:
     return out
 
 
+@register_summary
+def registered_metrics(ctx: Context) -> dict[str, Array]:
+    """Every metric of :data:`uavswarm.metrics.metric_functions` registered with a
+    ``summary`` key, on each member's final snapshot."""
+    snap = {"p": ctx.p[:, -1], "v": ctx.v[:, -1]}
+    return {m.summary: np.asarray(m.fn(snap[m.of]), dtype=float)
+            for _, m in M.metric_functions.items() if m.summary is not None}
+
+
 def context(run: Run) -> Context:
     cfg = run.cfg
     res = run.result
@@ -231,7 +252,7 @@ def summarize(run: Run) -> list[dict[str, float]]:
     """Summary metrics of every batch member of ``run`` (NaN where a metric does not apply)."""
     ctx = context(run)
     cols: dict[str, Any] = {"seed": np.asarray(run.seeds, dtype=float)}
-    for fn in _entries:
+    for _, fn in summary_entries.items():
         cols.update(fn(ctx))
     n = len(run.seeds)
     return [{k: float(np.asarray(v, dtype=float).reshape(n)[b]) for k, v in cols.items()}

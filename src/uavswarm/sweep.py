@@ -66,6 +66,7 @@ from uavswarm.config import (
     first_error,
     read_toml,
 )
+from uavswarm.plugins import loaded
 from uavswarm.stats import mean_ci
 
 MANIFEST = "sweep.json"
@@ -138,6 +139,8 @@ class ExecutionSpec(_Strict):
 class SweepSpec(_Strict):
     name: str = Field("sweep", description="sweep name")
     description: str = ""
+    plugins: list[str] = Field(default_factory=list, description="modules to import first, "
+                               "here and on every worker")
     base: BaseSpec
     grid: dict[str, list[Any]] = Field(default_factory=dict, description="cartesian axes")
     zipped: list[dict[str, list[Any]]] = Field(default_factory=list, alias="zip",
@@ -322,8 +325,18 @@ def _base_data(spec: SweepSpec, source: str, base_dir: Path) -> tuple[dict[str, 
 
 def expand(spec: SweepSpec, source: str = "sweep", base_dir: str | Path = ".",
            text: str = "") -> Sweep:
-    """Cases of ``spec``: the product of its axes times its seeds, each config validated."""
+    """Cases of ``spec``: the product of its axes times its seeds, each config validated.
+    The sweep's ``plugins`` are imported first and join every case's ``plugins``."""
+    from uavswarm.plugins import PluginError, load_plugins
+
+    try:
+        load_plugins(spec.plugins)
+    except PluginError as e:
+        raise SweepError(f"{source}: plugins: {e}") from None
     base, _ = _base_data(spec, source, Path(base_dir))
+    if spec.plugins:
+        have = list(base.get("plugins", []) or [])
+        base = {**base, "plugins": have + [m for m in spec.plugins if m not in have]}
     version = package_version()
     factors: list[list[dict[str, tuple[list[str], Any, Any]]]] = []
     seen_keys: dict[str, str] = {}
@@ -380,6 +393,7 @@ def expand(spec: SweepSpec, source: str = "sweep", base_dir: str | Path = ".",
 # ------------------------------------------------------------------------------ tasks
 def plan_tasks(sweep: Sweep, cases: list[Case], n_workers: int) -> list[dict[str, Any]]:
     """Group ``cases`` into tasks: seeds of one config, ``batch_size`` (or automatic) per task.
+    Each task carries the plug-in modules loaded here, for the worker to import.
 
     Automatic: aim at four tasks per worker for load balance, at most ``max_batch`` seeds."""
     ex = sweep.spec.execution
@@ -406,6 +420,7 @@ def plan_tasks(sweep: Sweep, cases: list[Case], n_workers: int) -> list[dict[str
                 "retries": ex.retries,
                 "trajectories": ex.trajectories,
                 "decimate": ex.decimate,
+                "plugins": loaded(),
             })
     return tasks
 
@@ -427,29 +442,80 @@ def pin_threads() -> None:
 
 
 def _simulate(cfg: Scenario, seeds: list[int], want_traj: bool, decimate: int
-              ) -> tuple[list[dict[str, float]], list[dict[str, Any] | None]]:
+              ) -> tuple[list[dict[str, float]], list[dict[str, Any] | None], list[str]]:
+    """Summaries, decimated trajectories and failure reasons (``""`` for a member that
+    finished) of one batch."""
     from uavswarm.mission import run_scenario, velocities_of
     from uavswarm.summary import summarize
 
     run = run_scenario(cfg, seeds=seeds)
     summaries = summarize(run)
+    reasons = list(run.result.events["failure_reason"])
     trajs: list[dict[str, Any] | None] = [None] * len(seeds)
     if want_traj:
         res = run.result
         idx = list(range(0, len(res.t), decimate))
         if idx[-1] != len(res.t) - 1:
             idx.append(len(res.t) - 1)
-        pos = res.x[:, idx, :, : cfg.dim]
+        pos = run.plant.positions(res.x[:, idx])
         vel = velocities_of(run)[:, idx]
         trajs = [{"t": res.t[idx], "position": pos[b], "velocity": vel[b]}
                  for b in range(len(seeds))]
-    return summaries, trajs
+    return summaries, trajs, reasons
 
 
 def _error_text(e: BaseException) -> tuple[str, str]:
     first = (str(e).strip().splitlines() or [""])[0]
     msg = f"{type(e).__name__}: {first}" if first else type(e).__name__
     return msg[:500], "".join(traceback.format_exception(e))[-4000:]
+
+
+def _ok_row(cid: str, seed: int, summary: dict[str, float], attempts: int, reason: str = ""
+            ) -> dict[str, Any]:
+    """The row of a case that ran: ``failed`` with its reason if the member diverged."""
+    row = {"case_id": cid, "seed": seed, "status": "failed" if reason else "done",
+           "error": reason, "traceback": "", "attempts": attempts}
+    row.update({METRIC_PREFIX + k: float(v) for k, v in summary.items() if k != "seed"})
+    return row
+
+
+def _failed_row(cid: str, seed: int, err: BaseException, attempts: int) -> dict[str, Any]:
+    msg, tb = _error_text(err)
+    return {"case_id": cid, "seed": seed, "status": "failed", "error": msg,
+            "traceback": tb, "attempts": attempts}
+
+
+def _run_cases(cfg: Scenario, cases: list[tuple[str, int]], want: bool, dec: int, retries: int,
+               out: dict[str, dict[str, Any]], trajs: dict[str, Any]) -> None:
+    """The batch at once; if it raised, each seed alone with retries (a member that diverges
+    does not raise: it comes back failed with its reason)."""
+    seeds = [s for _, s in cases]
+    try:
+        summaries, tr, reasons = _simulate(cfg, seeds, want, dec)
+        for (cid, seed), sm, tj, why in zip(cases, summaries, tr, reasons, strict=True):
+            out[cid] = _ok_row(cid, seed, sm, 1, why)
+            if tj is not None:
+                trajs[cid] = tj
+        return
+    except Exception as first_error:
+        batch_error: BaseException = first_error
+    more = retries if len(cases) == 1 else max(1, retries)
+    for cid, seed in cases:
+        err: BaseException = batch_error
+        attempts = 1
+        for _ in range(more):
+            attempts += 1
+            try:
+                (sm,), (tj,), (why,) = _simulate(cfg, [seed], want, dec)
+            except Exception as e:
+                err = e
+                continue
+            out[cid] = _ok_row(cid, seed, sm, attempts, why)
+            if tj is not None:
+                trajs[cid] = tj
+            break
+        else:
+            out[cid] = _failed_row(cid, seed, err, attempts)
 
 
 def run_task(task: dict[str, Any] | str) -> dict[str, Any]:
@@ -460,46 +526,23 @@ def run_task(task: dict[str, Any] | str) -> dict[str, Any]:
     if isinstance(task, str):
         task = json.loads(task)
     t0 = time.perf_counter()
-    cfg = Scenario.model_validate(task["config"])
     cases = [tuple(c) for c in task["cases"]]
-    seeds = [s for _, s in cases]
     want, dec, retries = task["trajectories"], task["decimate"], task["retries"]
     worker = f"{socket.gethostname()}:{os.getpid()}"
     out: dict[str, dict[str, Any]] = {}
     trajs: dict[str, Any] = {}
 
-    def ok_row(cid: str, seed: int, summary: dict[str, float], attempts: int) -> dict[str, Any]:
-        row = {"case_id": cid, "seed": seed, "status": "done", "error": "", "traceback": "",
-               "attempts": attempts}
-        row.update({METRIC_PREFIX + k: float(v) for k, v in summary.items() if k != "seed"})
-        return row
-
+    cfg: Scenario | None = None
     try:
-        summaries, tr = _simulate(cfg, seeds, want, dec)
-        for (cid, seed), sm, tj in zip(cases, summaries, tr, strict=True):
-            out[cid] = ok_row(cid, seed, sm, 1)
-            if tj is not None:
-                trajs[cid] = tj
-    except Exception as first_error:
-        more = retries if len(cases) == 1 else max(1, retries)
+        from uavswarm.plugins import load_plugins
+
+        load_plugins([*task.get("plugins", []), *task["config"].get("plugins", [])])
+        cfg = Scenario.model_validate(task["config"])
+    except Exception as e:  # a case that cannot be set up on this worker is a failed row
         for cid, seed in cases:
-            err: BaseException = first_error
-            attempts = 1
-            for _ in range(more):
-                attempts += 1
-                try:
-                    (sm,), (tj,) = _simulate(cfg, [seed], want, dec)
-                except Exception as e:
-                    err = e
-                    continue
-                out[cid] = ok_row(cid, seed, sm, attempts)
-                if tj is not None:
-                    trajs[cid] = tj
-                break
-            else:
-                msg, tb = _error_text(err)
-                out[cid] = {"case_id": cid, "seed": seed, "status": "failed", "error": msg,
-                            "traceback": tb, "attempts": attempts}
+            out[cid] = _failed_row(cid, seed, e, 1)
+    if cfg is not None:
+        _run_cases(cfg, cases, want, dec, retries, out, trajs)
     elapsed = time.perf_counter() - t0
     rows = []
     for cid, _ in cases:

@@ -57,10 +57,18 @@ def run_cmd(
     progress: Annotated[bool, typer.Option(help="show the progress bar")] = True,
     connect_timeout: Annotated[float, typer.Option(
         help="seconds to wait for --scheduler")] = 20.0,
+    plugin: Annotated[list[str] | None, typer.Option(
+        "--plugin", help="import MODULE first, here and on every worker (it registers laws, "
+        "plants, ...), repeatable")] = None,
 ) -> None:
     """Run the unfinished cases of SWEEP_FILE, writing results under --out."""
+    from uavswarm.plugins import PluginError, load_for_cli
     from uavswarm.sweep import load_sweep, run_sweep
 
+    try:
+        load_for_cli(plugin)
+    except PluginError as e:
+        raise _fail(f"--plugin: {e}") from None
     try:
         sweep = load_sweep(sweep_file)
         report = run_sweep(sweep, out, scheduler=scheduler, workers=workers, progress=progress,

@@ -9,9 +9,9 @@ from typing import Any
 
 import numpy as np
 
-from uavswarm.fields import attraction
+from uavswarm.fields import apf_law, attraction
 from uavswarm.models import saturate_norm
-from uavswarm.neighbors import PairField
+from uavswarm.pairs import PairField
 
 Array = np.ndarray
 
@@ -30,7 +30,7 @@ class ApfController:
     def step(self, state: dict, t: float, p: Array, v: Array
              ) -> tuple[Array, dict, dict[str, Any]]:
         force = attraction(p, self.p_o, self.k_a) + self.field.repulsion(p)
-        a = force - self.damping * v
+        a = apf_law(force, v, self.damping)
         if np.isfinite(self.a_max):
             a = saturate_norm(a, self.a_max)
         return a, state, {"a_cmd": a, "force": force}

@@ -33,8 +33,9 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from uavswarm.control.apf import ApfController
+from uavswarm.metrics import deviation_energy as deviation_energy  # Olfati-Saber Eq. (7)
 from uavswarm.models import saturate_norm
-from uavswarm.neighbors import PairField
+from uavswarm.pairs import PairField
 from uavswarm.registry import Registry
 
 Array = np.ndarray
@@ -245,20 +246,6 @@ def proximity_edges(p: Array, r: float) -> Array:
     z = pair_differences(p)
     n = p.shape[-2]
     return (np.sum(z * z, axis=-1) < r * r) & ~np.eye(n, dtype=bool)
-
-
-def deviation_energy(p: Array, d: float, r: float) -> Array:
-    """Deviation energy, Olfati-Saber (2006) Eq. (7) (MATH.md §7.2):
-
-        E(q) = 1/(|E(q)| + 1) Σ_i Σ_{j∈N_i} (||q_j - q_i|| - d)²,
-
-    ``|E(q)|`` the number of edges of the ``r``-disk graph -> ``(...)``.  ``E = 0`` on an exact
-    α-lattice; ``E ≤ 2δ²`` (about) on a quasi α-lattice of tolerance ``δ``."""
-    z = pair_differences(p)
-    dist = np.sqrt(np.sum(z * z, axis=-1))
-    nb = proximity_edges(p, r)
-    dev = np.where(nb, (dist - d) ** 2, 0.0).sum(axis=(-1, -2))
-    return dev / (nb.sum(axis=(-1, -2)) / 2 + 1)
 
 
 def flocking_potential(p: Array, *, d: float = 7.0, r: float = 8.4, eps: float = 0.1,

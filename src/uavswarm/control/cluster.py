@@ -22,9 +22,9 @@ from typing import Any
 import numpy as np
 
 from uavswarm.control.cruise import wrap
-from uavswarm.fields import attraction, khatib_f, pair_geometry, pair_jacobian
+from uavswarm.fields import attraction, khatib_weight, pair_geometry, pair_jacobian
 from uavswarm.models import clip_unicycle
-from uavswarm.neighbors import PairField
+from uavswarm.pairs import PairField
 
 Array = np.ndarray
 
@@ -45,7 +45,7 @@ def centroid_lumped_force(p: Array, p_o: Array, k_a: float, count: Array, centro
     ``F' = k_a (p_O - p) + λ_i (p - c_i)``, ``λ_i = |R_i| η(d_ic) f(d_ic) / d_ic``,
     ``d_ic = max(||p - c_i||, d_s)``."""
     dc = np.maximum(np.linalg.norm(p - centroid, axis=-1), d_s)
-    lam = count * schedule(dc) * khatib_f(dc, schedule.d0) / dc
+    lam = count * khatib_weight(dc, schedule)
     return attraction(p, p_o, k_a) + lam[..., None] * (p - centroid)
 
 

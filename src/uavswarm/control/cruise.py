@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from uavswarm.models import saturate_norm
-from uavswarm.neighbors import PairField
+from uavswarm.pairs import PairField
 from uavswarm.reaching import reaching_laws
 
 Array = np.ndarray

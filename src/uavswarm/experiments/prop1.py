@@ -34,7 +34,7 @@ from uavswarm.control.apf import ApfController
 from uavswarm.engine import Disturbance, simulate
 from uavswarm.fields import PiecewiseAffine, make_schedule, pair_geometry
 from uavswarm.mission import spaced_uniform
-from uavswarm.neighbors import PairField
+from uavswarm.pairs import PairField
 from uavswarm.plants import DoubleIntegrator
 
 Array = np.ndarray

@@ -1,0 +1,1 @@
+"""Examples shipped with uavswarm (importable from the repository root: ``examples.plugin``)."""

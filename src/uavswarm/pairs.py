@@ -1,0 +1,263 @@
+"""Pair interactions behind one interface: a core module (the controllers import it); the
+numba kernels of :mod:`uavswarm.kernels` are the leaf layer beneath it, and the pair law itself
+is :func:`uavswarm.fields.pair_weight`, which every backend's loop is built from.
+
+:class:`PairField` answers the three questions the controllers and the engine ask of a swarm:
+the net repulsion on each UAV, the count and centroid of each UAV's repelling set
+``R_i = {j ≠ i : d_ij ≤ d_0}``, and the minimum pairwise distance.  The ``allpairs`` backend is
+exact NumPy over all pairs (O(N²) memory and time, best for small N).  The ``celllist`` backend
+(:mod:`uavswarm.kernels`, numba, parallel) bins each batch member on a grid anchored at the
+bounding box of its current positions and sorts the UAVs by cell (CSR, no per-cell capacity): O(N)
+memory, O(N · neighbours) time, correct for any positions.  Both give bit-identical pair sets and
+forces equal to summation-order rounding (property-tested in ``tests/test_neighbors.py``).  A batch
+member holding a non-finite position gets NaN forces on every UAV and (if ``N ≥ 2``) a NaN minimum
+distance, on every backend.  Other backends register in :data:`backends` and must do the same.
+``backend="auto"`` (:func:`choose_backend`) picks by N, batch size and cutoff from a measured
+cost model; ``compiled_allpairs`` (numba, all pairs, parallel over the batch) serves batches of
+small swarms.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from uavswarm.fields import PiecewiseAffine, pair_geometry, repulsion
+from uavswarm.registry import Registry
+
+Array = np.ndarray
+
+
+@dataclass(frozen=True)
+class Backend:
+    """A neighbour-search backend: three batched functions of positions ``(B, N, dim)``."""
+
+    repulsion: Callable[[Array, PiecewiseAffine], Array]
+    neighbour_stats: Callable[[Array, float], tuple[Array, Array]]
+    min_distance: Callable[[Array], Array]
+
+
+backends: Registry[Backend] = Registry("neighbour backend")
+
+
+def non_finite_members(p: Array) -> Array:
+    """``(B,)`` mask of the batch members of ``p (B, N, dim)`` that hold a non-finite position."""
+    return ~np.isfinite(p).all(axis=(-1, -2))
+
+
+def _allpairs_repulsion(p: Array, schedule: PiecewiseAffine) -> Array:
+    return np.where(non_finite_members(p)[..., None, None], np.nan, repulsion(p, schedule))
+
+
+def _allpairs_stats(p: Array, d0: float) -> tuple[Array, Array]:
+    _, d = pair_geometry(p)
+    m = d <= d0
+    count = m.sum(axis=-1)
+    s = np.einsum("...ij,...jk->...ik", m.astype(float), p)
+    centroid = np.where(count[..., None] > 0, s / np.maximum(count, 1)[..., None], p)
+    return count, centroid
+
+
+def _allpairs_min_distance(p: Array) -> Array:
+    if p.shape[-2] < 2:
+        return np.full(p.shape[:-2], np.inf)
+    _, d = pair_geometry(p)
+    return np.where(non_finite_members(p), np.nan, d.min(axis=(-1, -2)))
+
+
+backends.register("allpairs", Backend(_allpairs_repulsion, _allpairs_stats,
+                                      _allpairs_min_distance))
+
+
+def _celllist_repulsion(p: Array, schedule: PiecewiseAffine) -> Array:
+    from uavswarm.kernels import repulsion_celllist
+
+    return repulsion_celllist(p, schedule.edges, schedule.a, schedule.b)
+
+
+def _celllist_stats(p: Array, d0: float) -> tuple[Array, Array]:
+    from uavswarm.kernels import neighbour_stats_celllist
+
+    return neighbour_stats_celllist(p, d0)
+
+
+def _celllist_min_distance(p: Array) -> Array:
+    from uavswarm.kernels import min_distance_celllist
+
+    return min_distance_celllist(p)
+
+
+backends.register("celllist", Backend(_celllist_repulsion, _celllist_stats,
+                                      _celllist_min_distance))
+
+
+def _compiled_allpairs_repulsion(p: Array, schedule: PiecewiseAffine) -> Array:
+    from uavswarm.kernels import repulsion_allpairs
+
+    return repulsion_allpairs(p, schedule.edges, schedule.a, schedule.b)
+
+
+def _compiled_allpairs_stats(p: Array, d0: float) -> tuple[Array, Array]:
+    from uavswarm.kernels import neighbour_stats_allpairs
+
+    return neighbour_stats_allpairs(p, d0)
+
+
+def _compiled_allpairs_min_distance(p: Array) -> Array:
+    from uavswarm.kernels import min_distance_allpairs
+
+    return min_distance_allpairs(p)
+
+
+backends.register("compiled_allpairs", Backend(
+    _compiled_allpairs_repulsion, _compiled_allpairs_stats, _compiled_allpairs_min_distance))
+
+
+def neighbour_pairs(p: Array, d0: float, backend: str = "celllist") -> Array:
+    """Every ordered pair ``(b, i, j)``, ``i ≠ j``, with ``d_ij ≤ d_0`` (the repelling sets),
+    ``(n_pairs, 3)`` int64 in lexicographic order; ``backend`` ``"allpairs"`` or ``"celllist"``."""
+    p = np.asarray(p, dtype=float)
+    pb = p.reshape((int(np.prod(p.shape[:-2])), *p.shape[-2:]))
+    if backend == "allpairs":
+        _, d = pair_geometry(pb)
+        return np.argwhere(d <= d0).astype(np.int64)
+    from uavswarm.kernels import neighbour_pairs_celllist
+
+    return neighbour_pairs_celllist(pb, d0)
+
+
+@dataclass(frozen=True)
+class PairField:
+    """The repulsive pair field of a swarm with coefficient schedule ``schedule``."""
+
+    schedule: PiecewiseAffine
+    backend: str = "auto"
+
+    def _backend(self, p: Array) -> Backend:
+        return backends[self.backend_for(p)]
+
+    def backend_for(self, p: Array) -> str:
+        """The backend name the field uses for positions ``p (..., N, dim)``."""
+        batch = int(np.prod(p.shape[:-2])) if p.ndim > 2 else 1
+        return choose_backend(p.shape[-2], self.backend, batch, p, self.d0)
+
+    @property
+    def d0(self) -> float:
+        return self.schedule.d0
+
+    def is_large(self, p: Array) -> bool:
+        """True where the swarm ``p`` runs on a compiled backend; the controllers then use
+        their fused kernels too."""
+        return self.backend_for(p) in COMPILED
+
+    def repulsion(self, p: Array) -> Array:
+        """``Σ_j η(d_ij) f(d_ij) n_ij`` for every UAV, ``(B, N, dim)``; NaN on every UAV of a
+        batch member that holds a non-finite position (whatever the backend)."""
+        return self._backend(p).repulsion(p, self.schedule)
+
+    def neighbour_stats(self, p: Array) -> tuple[Array, Array]:
+        """``(|R_i|, c_i)``: size and centroid of each repelling set (``c_i = p_i`` if empty)."""
+        return self._backend(p).neighbour_stats(p, self.d0)
+
+    def min_distance(self, p: Array) -> Array:
+        """``min_{i<j} d_ij`` per batch member, ``(B,)``; NaN for a member that holds a
+        non-finite position (whatever the backend)."""
+        return self._backend(p).min_distance(p)
+
+
+AUTO_NUMPY_WORK = 1_000
+"""Up to this many pair slots ``B·N²`` (one swarm of 31 UAVs) ``backend="auto"`` uses NumPy
+``allpairs`` (benchmarks/bench_backends.py, one swarm of 20: NumPy 0.06-0.12 ms per control
+sample, compiled 0.03-0.3 ms depending on how fast the OpenMP threads wake; of 50: a tie in a
+fresh process, compiled 5x faster inside ``make bench``).  It keeps the paper's 20-UAV runs on
+the reference NumPy arithmetic."""
+
+WINDOW_CELLS = 5
+"""Cells per axis of the cell list's stencil (cell side ``d_0/2``)."""
+
+DEFAULT_WINDOW_UAVS = 200
+"""UAVs in a window at the paper's settled spacing (2.5 m): ``(2.5 · 14.3)² / 2.5²`` ≈ 204."""
+
+COST_MODEL = {"c_f": 0.085, "a": 6.25e-6, "l_f": 0.41, "l_0": 2.55e-4, "l_1": 6.44e-6}
+"""Constants of :func:`backend_cost_ms` [ms]: least-squares fit (relative error) to two runs
+of the 69 cases of ``python -m benchmarks.bench_backends`` on a 2-core machine (B = 1, 8, 64;
+N = 20-1600; paper, sparse and compact swarms), one in a fresh process and one inside
+``make bench``: the per-call fixed cost of numba's parallel regions differs ~10x between the
+two (OpenMP threads waking from a passive wait), so the fixed costs ``c_f``, ``l_f`` are a
+compromise; ``a`` is per ordered pair slot per thread, ``l_0``, ``l_1`` per UAV and per UAV·window
+member per thread.  Refit on other hardware with the same benchmark."""
+
+COMPILED = ("celllist", "compiled_allpairs")
+
+
+def window_fraction(p: Array, cutoff: float) -> float:
+    """Mean over the batch members of ``Π_axis min(1, 2.5 cutoff / extent_axis)``: the share of a
+    member's UAVs inside one UAV's cell-list window (a 5-cell stencil of side ``d_0/2`` per
+    axis), for UAVs spread evenly over their bounding box.  1 when the cutoff spans the swarm
+    (every pair is a candidate and a grid cannot prune); 1 for a member with a non-finite
+    position."""
+    extent = np.ptp(p.reshape(-1, *p.shape[-2:]), axis=-2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        share = np.minimum(1.0, WINDOW_CELLS * 0.5 * cutoff / extent)
+    share = np.where(np.isfinite(extent), share, 1.0)
+    return float(np.prod(share, axis=-1).mean())
+
+
+def backend_cost_ms(name: str, n: int, batch: int = 1, window: float = 1.0,
+                    threads: int = 2) -> float:
+    """Modelled milliseconds of one repulsion plus one minimum distance (what the engine asks
+    per control sample) on a compiled backend, for ``batch`` swarms of ``n`` UAVs:
+
+    * ``compiled_allpairs``: ``c_f + a · B N² / min(B, T)`` (parallel over the members);
+    * ``celllist``: ``l_f + B N (l_0 + l_1 k_w) / T`` with ``k_w = N · window`` the UAVs in a
+      window (:func:`window_fraction`), so the cutoff enters through ``k_w``;
+
+    ``T`` threads; constants in :data:`COST_MODEL`, fitted to ``benchmarks/bench_backends.py``.
+    """
+    c = COST_MODEL
+    if name == "compiled_allpairs":
+        return c["c_f"] + c["a"] * batch * n * n / min(batch, threads)
+    if name == "celllist":
+        return c["l_f"] + batch * n * (c["l_0"] + c["l_1"] * n * window) / threads
+    raise ValueError(f"no cost model for backend {name!r}; use 'compiled_allpairs' or 'celllist'")
+
+
+def choose_backend(n: int, backend: str = "auto", batch: int = 1, p: Array | None = None,
+                   cutoff: float | None = None) -> str:
+    """The backend ``backend="auto"`` picks for ``batch`` swarms of ``n`` UAVs (any other name
+    is returned as given): NumPy ``allpairs`` up to :data:`AUTO_NUMPY_WORK` pair slots
+    ``B·N²``; above, the compiled backend of lower :func:`backend_cost_ms`.  The cell list's
+    cost depends on the cutoff through the UAVs in a window.  Where the two bounds (an empty
+    window; the whole swarm in the window) pick the same backend, the positions are not looked
+    at; otherwise the window is estimated from the positions ``p`` and the ``cutoff``
+    (:func:`window_fraction`), or without them from the paper density
+    (:data:`DEFAULT_WINDOW_UAVS` UAVs per window)."""
+    if backend != "auto":
+        return backend
+    if n < 2 or batch * n * n <= AUTO_NUMPY_WORK:
+        return "allpairs"
+    threads = _threads()
+    c_ap = backend_cost_ms("compiled_allpairs", n, batch, threads=threads)
+    if c_ap <= backend_cost_ms("celllist", n, batch, 0.0, threads):
+        return "compiled_allpairs"
+    if c_ap > backend_cost_ms("celllist", n, batch, 1.0, threads):
+        return "celllist"
+    window = (window_fraction(p, cutoff) if p is not None and cutoff is not None
+              else min(1.0, DEFAULT_WINDOW_UAVS / n))
+    c_cl = backend_cost_ms("celllist", n, batch, window, threads)
+    return "compiled_allpairs" if c_ap <= c_cl else "celllist"
+
+
+def _threads() -> int:
+    import numba
+
+    return int(numba.get_num_threads())
+
+
+__all__ = [
+    "AUTO_NUMPY_WORK", "COMPILED", "COST_MODEL", "DEFAULT_WINDOW_UAVS", "WINDOW_CELLS",
+    "Backend", "PairField", "backend_cost_ms", "backends", "choose_backend",
+    "neighbour_pairs", "non_finite_members", "window_fraction",
+]
