@@ -11,7 +11,7 @@ from uavswarm import fields, kernels
 
 SRC = Path(uavswarm.__file__).resolve().parent
 CORE = ["fields", "reaching", "models", "plants", "pairs", "metrics", "stability", "registry",
-        "kernels", *[f"control.{p.stem}" for p in (SRC / "control").glob("*.py")]]
+        *[f"{pkg}.{p.stem}" for pkg in ("control", "kernels") for p in (SRC / pkg).glob("*.py")]]
 FORBIDDEN = {"engine", "mission", "config", "io", "summary", "sweep", "sweep_cli", "cli",
              "compare", "compare_cli", "figures", "figures_cli", "plugins", "viz",
              "experiments", "neighbors"}
@@ -38,7 +38,7 @@ def test_core_imports_no_engine_or_edge_module():
         if hit:
             bad[mod] = sorted(hit)
     assert not bad, f"core modules importing engine/edge modules: {bad}"
-    assert "control.cruise" in CORE and len(CORE) > 12
+    assert {"control.cruise", "kernels.celllist"} <= set(CORE) and len(CORE) > 16
 
 
 def test_pair_law_is_written_once():

@@ -169,10 +169,12 @@ def run(
         raise
     try:
         per_seed = summarize(result)
+        head = {"scenario": cfg.name, "stage": cfg.stage, "plant": result.plant.name,
+                "backend": result.backend}
         if len(seed_list) == 1:
-            body: dict[str, Any] = {"scenario": cfg.name, "stage": cfg.stage, **per_seed[0]}
+            body: dict[str, Any] = {**head, **per_seed[0]}
         else:
-            body = {"scenario": cfg.name, "stage": cfg.stage, "seeds": seed_list,
+            body = {**head, "seeds": seed_list,
                     **_aggregate(per_seed), "per_seed": per_seed}
         (staging / "metrics.json").write_text(json.dumps(_json_safe(body), indent=2) + "\n")
         (staging / "config.toml").write_text(tomli_w.dumps(_toml_safe(cfg)))
@@ -216,7 +218,7 @@ def _print_metrics(m: dict[str, Any], title: str) -> None:
     table.add_column("metric")
     table.add_column("value", justify="right")
     for k, v in m.items():
-        if k in ("scenario", "stage"):
+        if k in ("scenario", "stage", "plant", "backend"):
             continue
         if isinstance(v, float):
             table.add_row(k, f"{v:.6g}")

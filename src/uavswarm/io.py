@@ -133,6 +133,7 @@ def to_dataset(run: Run) -> xr.Dataset:
         "stages": ",".join(run.stage_names),
         "switch_time": json.dumps([None if np.isnan(v) else float(v) for v in run.switch_time]),
         "plant": run.plant.name,
+        "backend": run.backend,
         "Tc": cfg.time.Tc,
         "n_sub": cfg.time.n_sub,
         "uavswarm_version": __version__,

@@ -167,6 +167,7 @@ class Run:
     stage_names: tuple[str, ...]
     switch_time: Array  # (B,), NaN if the member never switched (or single stage)
     plant: Plant
+    backend: str = ""  # the pair backend the run used (chosen once, at its start)
 
 
 CRUISE_SIGNALS = ("s", "a_cmd", "u", "p_ref", "p_des")
@@ -219,7 +220,7 @@ def run_scenario(cfg: Scenario, seeds: list[int] | None = None, plant: Plant | N
     p0 = np.stack([ic["p"] for ic in ics])
     v0 = np.stack([ic["v"] for ic in ics])
     th0 = np.stack([ic["theta"] for ic in ics])
-    field = pair_field_of(cfg)
+    field = pair_field_of(cfg).fixed_for(p0)  # the backend is chosen once per run
     b = len(seeds)
     x0 = plant.init({"p": p0, "v": v0, "theta": th0})
     common = dict(Tc=cfg.time.Tc, n_steps=cfg.n_steps, rngs=rngs,
@@ -235,7 +236,7 @@ def run_scenario(cfg: Scenario, seeds: list[int] | None = None, plant: Plant | N
             return ctrl.step(cs, t, plant.positions(x), plant.velocities(x))
 
         res = simulate(plant, step, ctrl.init(p0, v0), x0, **common)
-        return Run(cfg, seeds, res, (cfg.stage,), switch_time, plant)
+        return Run(cfg, seeds, res, (cfg.stage,), switch_time, plant, field.backend)
     if plant.command == "unicycle":
         ctrl_c = cluster_controller(cfg, field)
 
@@ -243,7 +244,7 @@ def run_scenario(cfg: Scenario, seeds: list[int] | None = None, plant: Plant | N
             return ctrl_c.step(cs, t, plant.positions(x), plant.headings(x))
 
         res = simulate(plant, step_c, ctrl_c.init(p0, th0), x0, **common)
-        return Run(cfg, seeds, res, ("cluster",), switch_time, plant)
+        return Run(cfg, seeds, res, ("cluster",), switch_time, plant, field.backend)
     return _run_mission(cfg, seeds, plant, field, p0, v0, th0, x0, common, switch_time)
 
 
@@ -329,7 +330,7 @@ def _run_mission(cfg: Scenario, seeds: list[int], plant: Plant, field: PairField
     cs0 = {"stage": np.zeros(b, dtype=int), "cruise": cruise.init(p0, v0),
            "cluster": cluster.init(p0, th0), "last_s": np.full((b, n, 2), np.inf)}
     res = simulate(plant, step, cs0, x0, pre_sample=pre_sample, **common)
-    return Run(cfg, seeds, res, ("cruise", "cluster"), switch_time, plant)
+    return Run(cfg, seeds, res, ("cruise", "cluster"), switch_time, plant, field.backend)
 
 
 def velocities_of(run: Run) -> Array:

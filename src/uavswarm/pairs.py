@@ -147,6 +147,14 @@ class PairField:
     def d0(self) -> float:
         return self.schedule.d0
 
+    def fixed_for(self, p: Array) -> PairField:
+        """This field with its backend chosen once, for a run starting from ``p (B, N, dim)``
+        (``"auto"`` resolved by :func:`choose_backend` from N, batch, threads and the cutoff
+        at the paper's settled density, not from the positions, so no member's start changes
+        another's backend; a named backend is kept): every query of the run uses it."""
+        batch = int(np.prod(p.shape[:-2])) if p.ndim > 2 else 1
+        return PairField(self.schedule, choose_backend(p.shape[-2], self.backend, batch))
+
     def is_large(self, p: Array) -> bool:
         """True where the swarm ``p`` runs on a compiled backend; the controllers then use
         their fused kernels too."""
