@@ -243,13 +243,20 @@ class OutputConfig(Strict):
     plots: bool = Field(True, description="write plots")
 
 
+def _stage_entry(name: str) -> Any:
+    import uavswarm.mission  # noqa: F401 - registers the built-in mission
+    from uavswarm.stages import stages
+
+    return stages[name]
+
+
 class Scenario(Strict):
     """A whole scenario."""
 
     name: str = Field("custom", description="scenario name")
     description: str = Field("", description="free text")
-    stage: Literal["mission", "cruise", "cluster", "apf", "baseline"] = Field(
-        "mission", description="what to run")
+    stage: str = Field("mission", description="what to run: mission, cruise, cluster, apf, "
+                       "baseline, or a registered stage (uavswarm.stages)")
     dim: Literal[2, 3] = Field(2, description="spatial dimension (3 for cruise/apf only)")
     n_agents: int = Field(20, ge=1, le=10_000_000, description="number of UAVs N")
     seed: int = Field(0, ge=0, description="random seed of the run")
@@ -268,11 +275,23 @@ class Scenario(Strict):
     metrics: MetricsConfig = Field(default_factory=MetricsConfig)
     output: OutputConfig = Field(default_factory=OutputConfig)
 
+    @field_validator("stage")
+    @classmethod
+    def _known_stage(cls, v: str) -> str:
+        try:
+            _stage_entry(v)
+        except KeyError:
+            from uavswarm.stages import stages
+
+            raise ValueError(f"unknown stage; allowed: {', '.join(stages.names())}") from None
+        return v
+
     @model_validator(mode="after")
     def _consistent(self) -> Scenario:
-        if self.dim == 3 and self.stage in ("mission", "cluster"):
-            raise ValueError(f"dim = 3 is only available for double-integrator stages, "
-                             f"not {self.stage!r}")
+        dims = _stage_entry(self.stage).dims
+        if self.dim not in dims:
+            raise ValueError(f"dim = {self.dim} is not available for stage {self.stage!r} "
+                             f"(it supports dim {', '.join(map(str, dims))})")
         for name, vec in (("initial.center", self.initial.center), ("field.p_o", self.field.p_o)):
             if len(vec) != self.dim:
                 raise ValueError(f"{name} has {len(vec)} components; dim = {self.dim} needs "

@@ -17,15 +17,17 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from uavswarm.config import ConfigError, Scenario
-from uavswarm.control.apf import ApfController
-from uavswarm.control.baselines import baselines
-from uavswarm.control.cluster import ClusterController
-from uavswarm.control.cruise import CruiseController
 from uavswarm.engine import Disturbance, Gust, SimResult, StreamRecorder, simulate
 from uavswarm.fields import PiecewiseAffine, make_schedule
 from uavswarm.pairs import PairField
 from uavswarm.placement import placement_error
 from uavswarm.plants import Edit, Plant, make_plant
+from uavswarm.stages import (
+    Mission,
+    Stage,
+    stage_names,
+    stages,
+)
 
 Array = np.ndarray
 
@@ -127,35 +129,6 @@ def disturbance_of(cfg: Scenario, plant: Plant) -> Disturbance:
                        position_noise_std=dc.position_noise_std)
 
 
-def cruise_controller(cfg: Scenario, field: PairField) -> CruiseController:
-    c = cfg.cruise
-    return CruiseController(field=field, p_o=np.asarray(cfg.field.p_o, float), k_a=cfg.field.k_a,
-                            c=c.c, law=c.law, law_params=c.law_kwargs(), a_max=c.a_max,
-                            v_cruise=c.v_cruise, omega_f=c.omega_f, zeta=c.zeta,
-                            a_ref_fraction=c.a_ref_fraction,
-                            variant=c.variant, Tc=cfg.time.Tc)
-
-
-def cluster_controller(cfg: Scenario, field: PairField) -> ClusterController:
-    c = cfg.cluster
-    return ClusterController(field=field, p_o=np.asarray(cfg.field.p_o, float),
-                             k_a=cfg.field.k_a, k=c.k, k_omega=c.k_omega, v_max=c.v_max,
-                             omega_max=c.omega_max, v_nonneg=c.v_nonneg, form=c.form,
-                             theta_rate=c.theta_rate, force_deadband=c.force_deadband,
-                             d_s=cfg.field.d_s, Tc=cfg.time.Tc)
-
-
-def double_integrator_controller(cfg: Scenario, field: PairField) -> Any:
-    """The controller of a double-integrator stage: cruise SMC, plain APF, or a baseline."""
-    p_o = np.asarray(cfg.field.p_o, float)
-    if cfg.stage == "cruise":
-        return cruise_controller(cfg, field)
-    if cfg.stage == "apf":
-        return ApfController(field, p_o, cfg.field.k_a, cfg.apf.damping, cfg.apf.a_max)
-    entry = baselines[cfg.baseline.name]
-    return entry.make(entry.params(**cfg.baseline.params), field, p_o, cfg.field.k_a)
-
-
 # ------------------------------------------------------------------------------ running
 @dataclass
 class Run:
@@ -170,84 +143,95 @@ class Run:
     backend: str = ""  # the pair backend the run used (chosen once, at its start)
 
 
-CRUISE_SIGNALS = ("s", "a_cmd", "u", "p_ref", "p_des")
-CLUSTER_SIGNALS_VEC = ("force",)
-CLUSTER_SIGNALS_SCALAR = ("alpha_r", "v_cmd", "omega_cmd")
+def stage_of(cfg: Scenario) -> Stage | Mission:
+    """The registered stage (or mission) ``cfg.stage`` names."""
+    try:
+        return stages[cfg.stage]
+    except KeyError as e:
+        raise ConfigError(f"stage: {e.args[0]}") from None
 
 
-STAGE_PLANTS = {"cruise": "double_integrator", "apf": "double_integrator",
-                "baseline": "double_integrator", "cluster": "unicycle",
-                "mission": "mission_hybrid"}
-"""The plant a stage flies when ``plant.name = "auto"``."""
-
-STAGE_COMMANDS = {"cruise": "acceleration", "apf": "acceleration", "baseline": "acceleration",
-                  "cluster": "unicycle", "mission": "hybrid"}
-"""The command each stage's controller produces (a plant must take it)."""
-
-
-def plant_of(cfg: Scenario) -> Plant:
+def plant_of(cfg: Scenario, entry: Stage | Mission | None = None) -> Plant:
     """The plant of ``cfg`` from the :data:`~uavswarm.plants.plants` registry
-    (``[plant] name``, ``"auto"`` = the stage's default, and ``params``)."""
-    name = STAGE_PLANTS[cfg.stage] if cfg.plant.name == "auto" else cfg.plant.name
+    (``[plant] name``, ``"auto"`` = the stage's own plant, and ``params``); it must take the
+    commands the stage gives."""
+    entry = stage_of(cfg) if entry is None else entry
+    name = entry.plant if cfg.plant.name == "auto" else cfg.plant.name
     try:
         plant = make_plant(name, cfg.dim, cfg.time.n_sub, cfg.plant.params)
     except KeyError as e:
         raise ConfigError(f"plant.name: {e.args[0]}") from None
     except (TypeError, ValueError) as e:
         raise ConfigError(f"plant.params: plant {name!r} rejects them ({e})") from None
-    want = STAGE_COMMANDS[cfg.stage]
-    if plant.command != want:
+    if plant.command != entry.command:
         raise ConfigError(f"plant.name = {name!r} takes {plant.command} commands, but stage "
-                          f"{cfg.stage!r} gives {want} commands; pick a plant that takes them")
+                          f"{cfg.stage!r} gives {entry.command} commands; pick a plant that "
+                          "takes them")
     return plant
 
 
 def run_scenario(cfg: Scenario, seeds: list[int] | None = None, plant: Plant | None = None,
                  progress: Any = None, stream_to: str | Path | None = None) -> Run:
     """Simulate ``cfg`` for each seed (one batch; default ``[cfg.seed]``) on ``plant`` (default:
-    :func:`plant_of` looks it up from ``cfg.plant``).
+    :func:`plant_of` looks it up from ``cfg.plant``), flying the registered stage (or mission)
+    ``cfg.stage``.
 
     With ``stream_to``, the full record streams to a Zarr group there while only every
     ``output.keep_every``-th recorded sample stays in memory (``run.result``, used for the
     summary metrics and plots)."""
     seeds = [cfg.seed] if seeds is None else list(seeds)
-    plant = plant_of(cfg) if plant is None else plant
+    entry = stage_of(cfg)
+    plant = plant_of(cfg, entry) if plant is None else plant
     disturbance = disturbance_of(cfg, plant)
     noisy = disturbance.is_random
     streams = [seed_streams(s, noisy) for s in seeds]
     ics = [initial_conditions(cfg, init) for init, _ in streams]
     rngs = [dist for _, dist in streams if dist is not None]
-    p0 = np.stack([ic["p"] for ic in ics])
-    v0 = np.stack([ic["v"] for ic in ics])
-    th0 = np.stack([ic["theta"] for ic in ics])
-    field = pair_field_of(cfg).fixed_for(p0)  # the backend is chosen once per run
-    b = len(seeds)
-    x0 = plant.init({"p": p0, "v": v0, "theta": th0})
+    x0_parts = {"p": np.stack([ic["p"] for ic in ics]), "v": np.stack([ic["v"] for ic in ics]),
+                "theta": np.stack([ic["theta"] for ic in ics])}
+    field = pair_field_of(cfg).fixed_for(x0_parts["p"])  # the backend is chosen once per run
+    x0 = plant.init(x0_parts)
     common = dict(Tc=cfg.time.Tc, n_steps=cfg.n_steps, rngs=rngs,
                   disturbance=disturbance, min_distance=field.min_distance,
                   d_s=cfg.field.d_s, record_every=cfg.time.record_every, progress=progress,
                   recorder=None if stream_to is None else
                   StreamRecorder(stream_to, keep_every=cfg.output.keep_every))
-    switch_time = np.full(b, np.nan)
-    if plant.command == "acceleration":
-        ctrl = double_integrator_controller(cfg, field)
+    switch_time = np.full(len(seeds), np.nan)
+    if isinstance(entry, Mission):
+        res = _run_mission(cfg, entry, plant, field, x0_parts, x0, common, switch_time)
+    else:
+        ctrl = entry.controller(cfg, field)
+        read = _reader(plant, entry)
 
         def step(cs: dict, t: float, x: Array) -> tuple[Any, dict, dict]:
-            return ctrl.step(cs, t, plant.positions(x), plant.velocities(x))
+            return ctrl.step(cs, t, plant.positions(x), read(x))
 
-        res = simulate(plant, step, ctrl.init(p0, v0), x0, **common)
-        return Run(cfg, seeds, res, (cfg.stage,), switch_time, plant, field.backend)
-    if plant.command == "unicycle":
-        ctrl_c = cluster_controller(cfg, field)
-
-        def step_c(cs: dict, t: float, x: Array) -> tuple[Any, dict, dict]:
-            return ctrl_c.step(cs, t, plant.positions(x), plant.headings(x))
-
-        res = simulate(plant, step_c, ctrl_c.init(p0, th0), x0, **common)
-        return Run(cfg, seeds, res, ("cluster",), switch_time, plant, field.backend)
-    return _run_mission(cfg, seeds, plant, field, p0, v0, th0, x0, common, switch_time)
+        res = simulate(plant, step, _init(ctrl, entry, x0_parts), x0, **common)
+    return Run(cfg, seeds, res, stage_names(entry), switch_time, plant, field.backend)
 
 
+def _reader(plant: Plant, stage: Stage) -> Any:
+    """What the stage's controller reads besides the positions: velocities or headings."""
+    return plant.velocities if stage.reads == "velocity" else plant.headings
+
+
+def _init(ctrl: Any, stage: Stage, x0: dict[str, Array]) -> Any:
+    return ctrl.init(x0["p"], x0["v"] if stage.reads == "velocity" else x0["theta"])
+
+
+_KIND_AXES = {"member": 0, "agent": 1, "vector": 2}
+
+
+def _masked(active: Array, value: Array, kind: str) -> Array:
+    """``value`` on the members ``active (B,)``, NaN on the others."""
+    return np.where(active.reshape(active.shape + (1,) * _KIND_AXES[kind]), value, np.nan)
+
+
+def _idle(kind: str, b: int, n: int, dim: int) -> Array:
+    return np.full((b, n, dim)[: 1 + _KIND_AXES[kind]], np.nan)
+
+
+# ------------------------------------------------------------------------------ the mission
 def switch_due(mode: str, p: Array, v: Array, s: Array, p_o: Array, r_switch: float,
                s_threshold: float) -> Array:
     """Per batch member (``p, v, s``: ``(B, N, 2)``): has the cruise ended under rule ``mode``?
@@ -268,69 +252,91 @@ def switch_due(mode: str, p: Array, v: Array, s: Array, p_o: Array, r_switch: fl
     return rules[mode]
 
 
-def _run_mission(cfg: Scenario, seeds: list[int], plant: Plant, field: PairField, p0: Array,
-                 v0: Array, th0: Array, x0: Array, common: dict, switch_time: Array) -> Run:
-    cruise = cruise_controller(cfg, field)
-    cluster = cluster_controller(cfg, field)
+def mission_switch(cfg: Scenario) -> Any:
+    """The cruise -> cluster switch rule of ``cfg.mission`` (:func:`switch_due` on the state and
+    the previous sample's sliding variable ``s``; never at the first sample)."""
     p_o = np.asarray(cfg.field.p_o, float)
-    b, n, _ = p0.shape
     r_sw, s_th, mode = cfg.r_switch, cfg.mission.s_threshold, cfg.mission.switch
-    nan_v = np.full((b, n, 2), np.nan)
-    nan_s = np.full((b, n), np.nan)
+
+    def rule(k: int, t: float, plant: Plant, x: Array, cs: dict) -> Array:
+        last_s = cs["last"].get("cruise", {}).get("s")
+        if last_s is None or k == 0:
+            return np.zeros(x.shape[0], dtype=bool)
+        return switch_due(mode, plant.positions(x), plant.velocities(x), last_s, p_o, r_sw,
+                          s_th)
+
+    return rule
+
+
+def heading_handoff(plant: Plant, x: Array, go: Array, cfg: Scenario) -> Edit:
+    """Hand-off ``(p, v) -> (p, θ = atan2(v_y, v_x))`` for the members ``go`` (towards ``p_O``
+    for a member at rest)."""
+    p_o = np.asarray(cfg.field.p_o, float)
+    v = plant.velocities(x[go])
+    speed = np.linalg.norm(v, axis=-1)
+    rel = p_o - plant.positions(x[go])
+    theta = np.where(speed > 1e-9, np.arctan2(v[..., 1], v[..., 0]),
+                     np.arctan2(rel[..., 1], rel[..., 0]))
+    return Edit(heading=theta, members=go)
+
+
+stages.register("mission", Mission("mission", ("cruise", "cluster"), "mission_hybrid",
+                                   mission_switch, heading_handoff))
+
+
+def _run_mission(cfg: Scenario, mission: Mission, plant: Plant, field: PairField,
+                 x0_parts: dict[str, Array], x0: Array, common: dict, switch_time: Array
+                 ) -> SimResult:
+    """Every member flies ``mission.stages`` in order on the hybrid plant; the plant's command
+    is each stage's command (idle zeros where no member flies it) and the stage index."""
+    legs: list[Stage] = [stages[name] for name in mission.stages]  # type: ignore[misc]
+    ctrls = [leg.controller(cfg, field) for leg in legs]
+    reads = [_reader(plant, leg) for leg in legs]
+    rule = mission.switch(cfg)
+    b, n, _ = x0_parts["p"].shape
+    last = len(legs) - 1
 
     def pre_sample(k: int, t: float, x: Array, cs: dict) -> tuple[Array, dict]:
         stage = cs["stage"]
-        if np.all(stage == 1):
+        if np.all(stage == last):
             return x, cs
-        go = switch_due(mode, x[..., :2], x[..., 2:4], cs["last_s"], p_o, r_sw, s_th)
-        go = go & (stage == 0) & (k > 0)
+        go = rule(k, t, plant, x, cs) & (stage < last)
         if not np.any(go):
             return x, cs
-        v = plant.velocities(x[go])
-        speed = np.linalg.norm(v, axis=-1)
-        rel = p_o - plant.positions(x[go])
-        theta = np.where(speed > 1e-9, np.arctan2(v[..., 1], v[..., 0]),
-                         np.arctan2(rel[..., 1], rel[..., 0]))
-        x = plant.apply_edit(x, Edit(heading=theta, members=go))
-        new_stage = stage.copy()
-        new_stage[go] = 1
+        x = plant.apply_edit(x, mission.handoff(plant, x, go, cfg))
+        new_stage = stage + go
         switch_time[go] = t
-        return x, {**cs, "stage": new_stage, "cluster": cluster.reset(cs["cluster"], go)}
+        cs = {**cs, "stage": new_stage}
+        for i, (leg, ctrl) in enumerate(zip(legs, ctrls, strict=True)):
+            entering = go & (new_stage == i)
+            if np.any(entering) and hasattr(ctrl, "reset"):
+                cs[leg.name] = ctrl.reset(cs[leg.name], entering)
+        return x, cs
 
     def step(cs: dict, t: float, x: Array) -> tuple[Any, dict, dict]:
         stage = cs["stage"]
-        p, v, th = plant.positions(x), plant.velocities(x), plant.headings(x)
+        p = plant.positions(x)
         sig: dict[str, Array] = {}
-        a = np.zeros((b, n, 2))
-        vw = np.zeros((b, n, 2))
-        cs = dict(cs)
-        in_cruise = (stage == 0)[:, None, None]
-        if np.any(stage == 0):
-            a, cs["cruise"], sc = cruise.step(cs["cruise"], t, p, v)
-            for key in CRUISE_SIGNALS:
-                sig[key] = np.where(in_cruise, sc[key], np.nan)
-            sig["V"] = np.where(stage == 0, sc["V"], np.nan)
-            cs["last_s"] = sc["s"]
-        else:
-            for key in CRUISE_SIGNALS:
-                sig[key] = nan_v
-            sig["V"] = np.full(b, np.nan)
-        if np.any(stage == 1):
-            vw, cs["cluster"], sl = cluster.step(cs["cluster"], t, p, th)
-            sig["force"] = np.where(in_cruise, np.nan, sl["force"])
-            for key in CLUSTER_SIGNALS_SCALAR:
-                sig[key] = np.where(in_cruise[..., 0], np.nan, sl[key])
-        else:
-            sig["force"] = nan_v
-            for key in CLUSTER_SIGNALS_SCALAR:
-                sig[key] = nan_s
+        cmds = []
+        cs = {**cs, "last": dict(cs["last"])}
+        for i, (leg, ctrl, read) in enumerate(zip(legs, ctrls, reads, strict=True)):
+            active = stage == i
+            if np.any(active):
+                u, cs[leg.name], sg = ctrl.step(cs[leg.name], t, p, read(x))
+                cs["last"][leg.name] = sg
+                for key, kind in leg.signals.items():
+                    sig[key] = _masked(active, sg[key], kind)
+            else:
+                u = np.zeros((b, n, plant.dim if leg.command == "acceleration" else 2))
+                for key, kind in leg.signals.items():
+                    sig[key] = _idle(kind, b, n, plant.dim)
+            cmds.append(u)
         sig["stage"] = stage.copy()
-        return (a, vw, stage.copy()), cs, sig
+        return (*cmds, stage.copy()), cs, sig
 
-    cs0 = {"stage": np.zeros(b, dtype=int), "cruise": cruise.init(p0, v0),
-           "cluster": cluster.init(p0, th0), "last_s": np.full((b, n, 2), np.inf)}
-    res = simulate(plant, step, cs0, x0, pre_sample=pre_sample, **common)
-    return Run(cfg, seeds, res, ("cruise", "cluster"), switch_time, plant, field.backend)
+    cs0 = {"stage": np.zeros(b, dtype=int), "last": {},
+           **{leg.name: _init(ctrl, leg, x0_parts) for leg, ctrl in zip(legs, ctrls, strict=True)}}
+    return simulate(plant, step, cs0, x0, pre_sample=pre_sample, **common)
 
 
 def velocities_of(run: Run) -> Array:

@@ -33,6 +33,7 @@ import numpy as np
 from uavswarm import metrics as M
 from uavswarm.mission import Run, velocities_of
 from uavswarm.registry import Registry
+from uavswarm.stages import stages
 
 Array = np.ndarray
 
@@ -234,17 +235,17 @@ def registered_metrics(ctx: Context) -> dict[str, Array]:
 
 
 def context(run: Run) -> Context:
-    cfg = run.cfg
+    """The arrays a summary entry reads; the stage masks come from the run's stage entries
+    (:data:`uavswarm.stages.stages`): cruise samples are those of a stage with
+    ``cruise_metrics``, final-stage samples those of the last stage."""
     res = run.result
     p = run.plant.positions(res.x)
     b, t_n = p.shape[:2]
-    if cfg.stage == "mission":
-        stage = res.signals["stage"]
-        cruise, final = stage == 0, stage == 1
-    elif cfg.stage == "cruise":
-        cruise, final = np.ones((b, t_n), bool), np.ones((b, t_n), bool)
-    else:
-        cruise, final = np.zeros((b, t_n), bool), np.ones((b, t_n), bool)
+    legs = [stages[name] for name in run.stage_names]
+    # the recorded stage index of a multi-stage run, else the one stage throughout
+    index = res.signals["stage"] if len(legs) > 1 else np.zeros((b, t_n), dtype=int)
+    cruise = np.isin(index, [i for i, leg in enumerate(legs) if leg.cruise_metrics])
+    final = index == len(legs) - 1
     return Context(run, res.t, p, velocities_of(run), cruise, final)
 
 
