@@ -52,13 +52,10 @@ class _Damped(DoubleIntegrator):
     c: float = 1.0
     name: str = "test_damped"
 
+    _compiled = None
+
     def rhs(self, x, u, d):
         return np.concatenate([x[..., self.dim:], u + d - self.c * x[..., self.dim:]], axis=-1)
-
-    def substeps(self, x, u, d, h, n_sub):
-        from uavswarm.models import rk4_substeps
-
-        return rk4_substeps(self.rhs, x, u, d, h, n_sub)
 
 
 if "test_damped" not in plants:

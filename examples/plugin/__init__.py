@@ -31,7 +31,6 @@ from uavswarm.control.apf import ApfController
 from uavswarm.control.baselines import Baseline, BaselineParams, baselines
 from uavswarm.fields import attraction
 from uavswarm.metrics import metric_functions
-from uavswarm.models import rk4_substeps
 from uavswarm.pairs import PairField
 from uavswarm.plants import DoubleIntegrator, plants
 from uavswarm.reaching import LawParams, reaching_laws
@@ -73,11 +72,10 @@ class QuadraticDrag(DoubleIntegrator):
         if not self.drag >= 0:
             raise ValueError(f"drag = {self.drag} must be >= 0")
 
+    _compiled = None  # RK4 of this rhs in NumPy at every size (not the DI's compiled kernel)
+
     def rhs(self, x: Array, u: Array, d: Array) -> Array:
         return quadratic_drag_rhs(x, u, d, self.drag)
-
-    def substeps(self, x: Array, u: Array, d: Array, h: float, n_sub: int) -> Array:
-        return rk4_substeps(self.rhs, x, u, d, h, n_sub)
 
 
 plants.register("quadratic_drag", QuadraticDrag)

@@ -142,6 +142,24 @@ class PlantBase:
     def record_extras(self, x: Array, u: Any) -> dict[str, Array]:
         return {}
 
+    def rhs(self, x: Array, u: Any, d: Array) -> Array:
+        raise NotImplementedError(f"plant {self.name!r} defines no rhs")
+
+    def advance(self, x: Array, u: Any, d: Array, Tc: float) -> Array:
+        """One control period: ``n_sub`` RK4 steps of ``T_c / n_sub``."""
+        n_sub = self.n_sub  # type: ignore[attr-defined]
+        return self.substeps(x, u, d, Tc / n_sub, n_sub)
+
+    def substeps(self, x: Array, u: Any, d: Array, h: float, n_sub: int) -> Array:
+        """``n_sub`` RK4 steps of :meth:`rhs` with ``u``, ``d`` held: the NumPy reference, or
+        from :data:`COMPILED_PLANT_UAVS` UAVs the plant's compiled kernel (``_compiled``, the
+        same stages to rounding) if it has one.  A subclass that changes ``rhs`` must set
+        ``_compiled = None`` (or override this)."""
+        compiled = getattr(self, "_compiled", None)
+        if compiled is None or x.shape[0] * x.shape[1] < COMPILED_PLANT_UAVS:
+            return rk4_substeps(self.rhs, x, u, d, h, n_sub)
+        return compiled(x, u, d, h, n_sub)
+
 
 PlantFactory = Callable[..., Plant]
 plants: Registry[PlantFactory] = Registry("plant")
@@ -180,14 +198,8 @@ class DoubleIntegrator(PlantBase):
     def rhs(self, x: Array, u: Array, d: Array) -> Array:
         return double_integrator_rhs(x, u, d)
 
-    def advance(self, x: Array, u: Array, d: Array, Tc: float) -> Array:
-        return self.substeps(x, u, d, Tc / self.n_sub, self.n_sub)
-
-    def substeps(self, x: Array, u: Array, d: Array, h: float, n_sub: int) -> Array:
-        """``n_sub`` RK4 steps with ``u``, ``d`` held; compiled
-        (:func:`kernels.double_integrator_rk4`, the same stages) for large swarms."""
-        if x.shape[0] * x.shape[1] < COMPILED_PLANT_UAVS:
-            return rk4_substeps(self.rhs, x, u, d, h, n_sub)
+    def _compiled(self, x: Array, u: Any, d: Array, h: float, n_sub: int) -> Array:
+        """:func:`kernels.double_integrator_rk4`: the RK4 stages of :meth:`rhs`, compiled."""
         from uavswarm import kernels
 
         out = np.empty_like(x)
@@ -230,14 +242,8 @@ class Unicycle(PlantBase):
     def record_extras(self, x: Array, u: Array) -> dict[str, Array]:
         return {"velocity": self.velocities(x, u)}
 
-    def advance(self, x: Array, u: Array, d: Array, Tc: float) -> Array:
-        return self.substeps(x, u, d, Tc / self.n_sub, self.n_sub)
-
-    def substeps(self, x: Array, u: Array, d: Array, h: float, n_sub: int) -> Array:
-        """``n_sub`` RK4 steps with ``u``, ``d`` held; compiled (:func:`kernels.unicycle_rk4`,
-        the same stages as :func:`rk4_step`) for large swarms, NumPy otherwise."""
-        if x.shape[0] * x.shape[1] < COMPILED_PLANT_UAVS:
-            return rk4_substeps(self.rhs, x, u, d, h, n_sub)
+    def _compiled(self, x: Array, u: Any, d: Array, h: float, n_sub: int) -> Array:
+        """:func:`kernels.unicycle_rk4`: the RK4 stages of :meth:`rhs`, compiled."""
         from uavswarm import kernels
 
         out = np.empty_like(x)
@@ -293,15 +299,8 @@ class MissionPlant(PlantBase):
     def record_extras(self, x: Array, u: tuple[Array, Array, Array]) -> dict[str, Array]:
         return {"velocity": self.velocities(x, u)}
 
-    def advance(self, x: Array, u: tuple[Array, Array, Array], d: Array, Tc: float) -> Array:
-        return self.substeps(x, u, d, Tc / self.n_sub, self.n_sub)
-
-    def substeps(self, x: Array, u: tuple[Array, Array, Array], d: Array, h: float,
-                 n_sub: int) -> Array:
-        """``n_sub`` RK4 steps with ``u``, ``d`` held; compiled (:func:`kernels.mission_rk4`,
-        the same stages per member's stage) for large swarms, NumPy otherwise."""
-        if x.shape[0] * x.shape[1] < COMPILED_PLANT_UAVS:
-            return rk4_substeps(self.rhs, x, u, d, h, n_sub)
+    def _compiled(self, x: Array, u: Any, d: Array, h: float, n_sub: int) -> Array:
+        """:func:`kernels.mission_rk4`: the RK4 stages of :meth:`rhs`, compiled."""
         from uavswarm import kernels
 
         a, vw, stage = u
