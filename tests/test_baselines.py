@@ -14,16 +14,17 @@ from scipy.sparse.csgraph import connected_components
 from uavswarm.config import ConfigError, load_scenario
 from uavswarm.control.baselines import (
     BoidsParams,
-    OlfatiSaberController,
     OlfatiSaberParams,
+    baselines,
+    boids_terms,
+    clamp_speed,
+)
+from uavswarm.control.olfati_saber import (
+    OlfatiSaberController,
     action_phi,
     adjacency,
     alpha_control,
-    baselines,
-    boids_terms,
     bump,
-    clamp_speed,
-    deviation_energy,
     flocking_potential,
     gamma_control,
     phi_alpha,
@@ -34,6 +35,7 @@ from uavswarm.control.baselines import (
     sigma_scalar,
 )
 from uavswarm.engine import Disturbance, simulate
+from uavswarm.metrics import deviation_energy
 from uavswarm.mission import run_scenario
 from uavswarm.plants import DoubleIntegrator
 from uavswarm.reaching import sat, super_twisting
