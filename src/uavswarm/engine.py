@@ -197,6 +197,7 @@ def simulate(plant: Plant, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: flo
     viol = np.zeros(b, dtype=int)
     first_viol = np.full(b, np.nan)
     failed = np.zeros(b, dtype=bool)
+    any_failed = False
     failure_time = np.full(b, np.nan)
     failure_reason = [""] * b
     for k in range(n_steps + 1):
@@ -228,15 +229,17 @@ def simulate(plant: Plant, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: flo
             noise = np.stack([r.standard_normal((n, n_d)) for r in rngs])
             d = d + noise_std * noise
         x_next = plant.advance(x, u, d, Tc)
-        finite = np.isfinite(x_next).all(axis=-1)  # (B, N)
-        newly = ~finite.all(axis=-1) & ~failed
-        for bb in np.flatnonzero(newly):
-            uavs = np.flatnonzero(~finite[bb])
-            failure_time[bb] = t + Tc
-            failure_reason[bb] = (f"non-finite state at t = {t + Tc:.3f} s (UAV(s) "
-                                  f"{uavs[:5].tolist()}): the closed loop diverged")
-        failed |= newly
-        if failed.any():
+        if not np.isfinite(x_next).all():  # rare: find the members that just failed
+            finite = np.isfinite(x_next).all(axis=-1)  # (B, N)
+            newly = ~finite.all(axis=-1) & ~failed
+            for bb in np.flatnonzero(newly):
+                uavs = np.flatnonzero(~finite[bb])
+                failure_time[bb] = t + Tc
+                failure_reason[bb] = (f"non-finite state at t = {t + Tc:.3f} s (UAV(s) "
+                                      f"{uavs[:5].tolist()}): the closed loop diverged")
+            failed |= newly
+            any_failed = True
+        if any_failed:
             if failed.all():
                 first = int(np.nanargmin(failure_time))
                 raise SimulationError(

@@ -295,6 +295,9 @@ def _run_mission(cfg: Scenario, mission: Mission, plant: Plant, field: PairField
     rule = mission.switch(cfg)
     b, n, _ = x0_parts["p"].shape
     last = len(legs) - 1
+    idle = [{key: _idle(kind, b, n, plant.dim) for key, kind in leg.signals.items()}
+            for leg in legs]  # the signals of a stage no member flies (the recorder copies)
+    idle_u = [np.zeros((b, n, plant.dim if leg.command == "acceleration" else 2)) for leg in legs]
 
     def pre_sample(k: int, t: float, x: Array, cs: dict) -> tuple[Array, dict]:
         stage = cs["stage"]
@@ -327,9 +330,8 @@ def _run_mission(cfg: Scenario, mission: Mission, plant: Plant, field: PairField
                 for key, kind in leg.signals.items():
                     sig[key] = _masked(active, sg[key], kind)
             else:
-                u = np.zeros((b, n, plant.dim if leg.command == "acceleration" else 2))
-                for key, kind in leg.signals.items():
-                    sig[key] = _idle(kind, b, n, plant.dim)
+                u = idle_u[i]
+                sig.update(idle[i])
             cmds.append(u)
         sig["stage"] = stage.copy()
         return (*cmds, stage.copy()), cs, sig

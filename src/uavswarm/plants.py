@@ -293,8 +293,11 @@ class MissionPlant(PlantBase):
         if u is None:
             return x[..., 2:4]
         _, vw, stage = u
+        cruise = stage == 0
+        if cruise.all():
+            return x[..., 2:4]
         v_cl = unicycle_velocity(x[..., 4], vw[..., 0])
-        return np.where((stage == 0)[:, None, None], x[..., 2:4], np.nan_to_num(v_cl))
+        return np.where(cruise[:, None, None], x[..., 2:4], v_cl)
 
     def record_extras(self, x: Array, u: tuple[Array, Array, Array]) -> dict[str, Array]:
         return {"velocity": self.velocities(x, u)}
