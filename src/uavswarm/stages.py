@@ -56,8 +56,8 @@ class Stage:
 @dataclass(frozen=True)
 class Mission:
     """Stages flown in sequence on one hybrid plant: ``switch(cfg)`` builds the rule
-    ``(k, t, plant, x, state) -> (B,) bool`` (members leaving their stage now) and ``handoff(plant, x,
-    members, cfg)`` the :class:`~uavswarm.plants.Edit` applied to them."""
+    ``(k, t, plant, x, state) -> (B,) bool`` (members leaving their stage now) and
+    ``handoff(plant, x, members, cfg)`` the :class:`~uavswarm.plants.Edit` applied to them."""
 
     name: str
     stages: tuple[str, ...]

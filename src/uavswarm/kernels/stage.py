@@ -129,7 +129,7 @@ def mission_rk4(x, acc, vw, drift, cruise, h, n_sub, out):
     """``n_sub`` RK4 steps of the hybrid mission plant ``[x, y, v_x, v_y, θ]``, ``x (B, N, 5)``:
     members with ``cruise[b]`` move as the double integrator under ``acc (B, N, 2)`` (``θ``
     held), the others as the unicycle under ``vw (B, N, 2)`` and ``drift (B, N, 2)`` (velocity
-    states held): :class:`uavswarm.mission.MissionPlant`'s ``rhs`` in RK4, to rounding."""
+    states held): :class:`uavswarm.plants.MissionPlant`'s ``rhs`` in RK4, to rounding."""
     b_n, n, _ = x.shape
     for b in prange(b_n):
         for i in range(n):
