@@ -122,6 +122,8 @@ def run(
     quiet: Annotated[bool, typer.Option(help="no progress bar")] = False,
     plugin: Annotated[list[str] | None, typer.Option(
         "--plugin", help=PLUGIN_HELP)] = None,
+    report: Annotated[bool, typer.Option(help="also write report.html (`uavswarm report`)")]
+    = False,
 ) -> None:
     """Run a scenario; write trajectory, metrics.json, config.toml and plots into --out."""
     from uavswarm.engine import SimulationError
@@ -180,7 +182,8 @@ def run(
         (staging / "config.toml").write_text(tomli_w.dumps(_toml_safe(cfg)))
         want_plots = plots if plots is not None else cfg.output.plots
         # the in-memory record (every sample, or every keep_every-th one when streamed)
-        ds = to_dataset(result) if want_plots or (want_traj and not stream) else None
+        ds = (to_dataset(result) if want_plots or report or (want_traj and not stream)
+              else None)
         if want_traj:
             if stream:
                 write_dataset(to_dataset(full_record(result)), staging, "zarr")
@@ -191,6 +194,8 @@ def run(
             from uavswarm.viz.plots import save_run_plots
 
             save_run_plots(ds, staging)
+        if report:
+            _write_run_report(ds, staging, out)
         written = publish(staging, out)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
@@ -198,6 +203,111 @@ def run(
     _print_metrics(body if len(seed_list) == 1 else body["mean"], title=f"{cfg.name} metrics"
                    + ("" if len(seed_list) == 1 else f" (mean of {len(seed_list)} seeds)"))
     console.print(f"wrote {', '.join(p.name for p in written)} to {out}/", highlight=False)
+
+
+def _write_run_report(ds: Any, staging: Path, out: Path) -> None:
+    """``report.html`` of a finished run, from its in-memory record and staged files."""
+    from uavswarm.io import atomic_write_text
+    from uavswarm.viz.report import render, run_page
+    from uavswarm.viz.source import view_of
+
+    metrics = json.loads((staging / "metrics.json").read_text())
+    page = run_page(view_of(ds, out), metrics, (staging / "config.toml").read_text())
+    atomic_write_text(staging / "report.html", render(page))
+
+
+def _out_file(results: Path, out: Path | None, name: str, suffixes: tuple[str, ...],
+              force: bool) -> Path:
+    """``--out`` checked (default: ``name`` inside RESULTS, or next to a trajectory file)."""
+    from uavswarm.viz.outfile import OutputError, check_target
+
+    if out is None:
+        base = results if results.is_dir() and not results.name.endswith(".zarr") else (
+            results.parent)
+        out = base / name
+    try:
+        return check_target(out, suffixes, force)
+    except OutputError as e:
+        fail(str(e))
+    raise AssertionError  # unreachable: fail() exits
+
+
+@app.command()
+def animate(
+    results: Annotated[Path, typer.Argument(help="results directory (or trajectory file)")],
+    out: Annotated[Path | None, typer.Option(help="video file (default: RESULTS/swarm.mp4, "
+                                             "or swarm.gif with --gif)")] = None,
+    seed: Annotated[int | None, typer.Option(help="seed of a multi-seed result (default: "
+                                             "its first)")] = None,
+    fps: Annotated[int, typer.Option(min=1, max=120, help="frames per second")] = 20,
+    frames: Annotated[int, typer.Option(min=2, help="at most this many frames, evenly spaced "
+                                        "over the simulated time")] = 300,
+    trail: Annotated[float, typer.Option(min=0, help="trail length [simulated s]")] = 5.0,
+    dpi: Annotated[int, typer.Option(min=20, max=400, help="pixels per inch of the 10x6-inch "
+                                     "frame")] = 100,
+    gif: Annotated[bool, typer.Option(help="write a GIF instead of an MP4")] = False,
+    force: Annotated[bool, typer.Option(help="replace an existing --out file that uavswarm "
+                                        "did not write")] = False,
+    quiet: Annotated[bool, typer.Option(help="no progress bar")] = False,
+) -> None:
+    """Animate a run: UAVs with headings and trails, the target, C̄ and min distance."""
+    from uavswarm.viz.animate import animate as render_video
+    from uavswarm.viz.outfile import staged
+    from uavswarm.viz.source import ViewError, open_view
+
+    suffix = ".gif" if gif else ".mp4"
+    if out is not None and out.suffix.lower() in (".gif", ".mp4") and out.suffix != suffix:
+        fail(f"--out {str(out)!r}: a {out.suffix} file needs "
+             f"{'--gif' if out.suffix.lower() == '.gif' else 'no --gif'}")
+    target = _out_file(results, out, f"swarm{suffix}", (suffix,), force)
+    try:
+        view = open_view(results, seed)
+    except ViewError as e:
+        fail(str(e))
+    with Progress(TextColumn("[bold]{task.description}"), BarColumn(), TextColumn(
+            "{task.completed}/{task.total}"), TimeElapsedColumn(), console=err_console,
+            disable=quiet) as bar:
+        task = bar.add_task(f"animate {view.cfg['name']} (N={view.n})", total=None)
+
+        def progress(k: int, total: int) -> None:
+            bar.update(task, completed=k, total=total)
+
+        with staged(target) as tmp:
+            info = render_video(view, tmp, fps=fps, n_frames=frames, trail=trail, dpi=dpi,
+                                gif=gif, progress=progress)
+    console.print(f"wrote {target}: {info.frames} frames, {info.seconds:.2f} s at {fps} fps, "
+                  f"simulated {info.simulated[0]:g}-{info.simulated[1]:g} s"
+                  + (" (density view)" if info.density else ""), highlight=False)
+
+
+@app.command("report")
+def report_cmd(
+    results: Annotated[Path, typer.Argument(help="results directory of a run, a sweep or a "
+                                            "compare (or a trajectory file)")],
+    out: Annotated[Path | None, typer.Option(help="HTML file (default: RESULTS/report.html)")]
+    = None,
+    seed: Annotated[int | None, typer.Option(help="seed of a multi-seed run (default: its "
+                                             "first)")] = None,
+    frames: Annotated[int, typer.Option(min=2, help="frames of the swarm view")] = 120,
+    force: Annotated[bool, typer.Option(help="replace an existing --out file that uavswarm "
+                                        "did not write")] = False,
+) -> None:
+    """Write one self-contained interactive HTML report (no network needed to view it)."""
+    from uavswarm.viz.outfile import staged
+    from uavswarm.viz.report import build_report
+    from uavswarm.viz.source import ViewError
+
+    if not results.exists():
+        fail(f"{results}: no such file or directory; give a results directory")
+    target = _out_file(results, out, "report.html", (".html", ".htm"), force)
+    try:
+        html, kind = build_report(results, seed, frames)
+    except (ViewError, ConfigError) as e:
+        fail(str(e))
+    with staged(target) as tmp:
+        tmp.write_text(html, encoding="utf-8")
+    console.print(f"wrote {target} ({kind} report, {len(html.encode()) / 1e6:.1f} MB)",
+                  highlight=False)
 
 
 def _toml_safe(cfg: Scenario) -> dict[str, Any]:

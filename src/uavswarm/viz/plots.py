@@ -45,12 +45,26 @@ def pair_distance_sum_curve(p: Array) -> tuple[Array, str]:
     :data:`MAX_EXACT_CLUSTERING` UAVs, else ``N(N-1)/(m(m-1))`` times the sum over a fixed
     random subset of ``m`` UAVs -- and a label suffix saying which."""
     n = p.shape[-2]
-    if n <= MAX_EXACT_CLUSTERING:
+    idx = clustering_subset(n)
+    if idx is None:
         return metrics.pair_distance_sum(p), ""
-    m = MAX_EXACT_CLUSTERING
-    idx = np.sort(np.random.default_rng(0).choice(n, m, replace=False))
+    return subset_pair_distance_sum(p[..., idx, :], n)
+
+
+def clustering_subset(n: int) -> Array | None:
+    """The fixed UAV subset the ``C``/``C̄`` curves of an ``n``-UAV run are estimated from
+    (None: exact)."""
+    if n <= MAX_EXACT_CLUSTERING:
+        return None
+    return np.sort(np.random.default_rng(0).choice(n, MAX_EXACT_CLUSTERING, replace=False))
+
+
+def subset_pair_distance_sum(q: Array, n: int) -> tuple[Array, str]:
+    """``Σ_{i<j} d_ij`` of an ``n``-UAV swarm estimated from the ``m`` UAVs of ``q (T, m, dim)``:
+    ``n(n-1)/(m(m-1))`` times their sum, and the label suffix saying so."""
+    m = q.shape[-2]
     scale = n * (n - 1) / (m * (m - 1))
-    return scale * metrics.pair_distance_sum(p[..., idx, :]), f" (estimated, {m} of {n} UAVs)"
+    return scale * metrics.pair_distance_sum(q), f" (estimated, {m} of {n} UAVs)"
 
 
 def _paths_title(n: int) -> str:
