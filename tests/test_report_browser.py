@@ -55,7 +55,7 @@ def test_report_in_headless_chromium(report: Path, tmp_path: Path) -> None:
     errors: list[str] = []
     outside: list[str] = []
 
-    def route(r):  # noqa: ANN001 -- playwright's Route
+    def route(r):
         url = r.request.url
         if url.startswith(("file:", "data:", "blob:")):
             r.continue_()

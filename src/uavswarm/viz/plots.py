@@ -73,7 +73,46 @@ def _paths_title(n: int) -> str:
 
 
 def _one(ds: xr.Dataset) -> xr.Dataset:
-    return ds.isel(seed=0) if "seed" in ds.dims else ds
+    """The first seed of a batch, with ``attrs["seed_note"]`` saying which seed is drawn."""
+    if "seed" not in ds.dims:
+        return ds
+    n = ds.sizes["seed"]
+    one = ds.isel(seed=0)
+    sw = json.loads(ds.attrs.get("switch_time", "[]"))
+    one.attrs = {**ds.attrs, "switch_time": json.dumps(sw[:1]),
+                 "seed_note": f"seed {int(ds['seed'].values[0])} (1 of {n} seeds)"}
+    return one
+
+
+def _seed(ds: xr.Dataset) -> str:
+    """``", seed K (1 of M seeds)"`` for a multi-seed result, else ``""``."""
+    note = ds.attrs.get("seed_note")
+    return f", {note}" if note else ""
+
+
+def _axes3d(fig: Figure, *where: int) -> plt.Axes:
+    ax = fig.add_subplot(*where, projection="3d")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    return ax
+
+
+def _draw_paths(ax: plt.Axes, p: Array, cfg: dict, ms: float) -> None:
+    """Paths of the shown UAVs, start (○) and end (×) markers, the target; 2-D or 3-D axes."""
+    n, dim = p.shape[1], p.shape[2]
+    cmap = plt.get_cmap("viridis")
+    cols = [p[..., j] for j in range(dim)]
+    for i in _shown(n):
+        ax.plot(*(c[:, i] for c in cols), lw=0.8, color=cmap(i / max(n - 1, 1)))
+    ax.plot(*(c[0] for c in cols), "o", mfc="none", mec="k", ms=ms, ls="none", label="start")
+    ax.plot(*(c[-1] for c in cols), "x", color="crimson", ms=ms, ls="none", label="end")
+    p_o = cfg["field"]["p_o"]
+    ax.plot(*p_o[:dim], "*", color="gold", mec="k", ms=14, ls="none", label="target $p_O$")
+    if dim == 2:
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
 
 
 def _cfg(ds: xr.Dataset) -> dict:
@@ -92,55 +131,50 @@ def _mark_switch(ax: plt.Axes, ds: xr.Dataset) -> None:
 
 
 def plot_trajectories(ds: xr.Dataset) -> Figure:
-    """UAV paths in the plane with start (○) and end (×) markers, the target and ``d_0``."""
+    """UAV paths with start (○) and end (×) markers, the target and ``d_0`` (3-D axes for a
+    3-D run)."""
     ds = _one(ds)
     cfg = _cfg(ds)
     p = ds["position"].values
-    fig, ax = plt.subplots(figsize=(7, 6))
-    cmap = plt.get_cmap("viridis")
-    n = p.shape[1]
-    for i in _shown(n):
-        ax.plot(p[:, i, 0], p[:, i, 1], lw=0.8, color=cmap(i / max(n - 1, 1)))
-    ms = 5 if n <= MAX_PATHS else 1
-    ax.plot(p[0, :, 0], p[0, :, 1], "o", mfc="none", mec="k", ms=ms, label="start")
-    ax.plot(p[-1, :, 0], p[-1, :, 1], "x", color="crimson", ms=ms, label="end")
+    n, dim = p.shape[1], p.shape[2]
+    fig = plt.figure(figsize=(7, 6))
+    ax = _axes3d(fig, 1, 1, 1) if dim == 3 else fig.add_subplot(1, 1, 1)
+    _draw_paths(ax, p, cfg, 5 if n <= MAX_PATHS else 1)
     ts = _switch(ds)
     if ts is not None:
         k = int(np.searchsorted(ds["time"].values, ts))
-        ax.plot(p[k, :, 0], p[k, :, 1], ".", color="tab:orange", ms=4, label="at stage switch")
-    p_o = cfg["field"]["p_o"]
-    ax.plot(p_o[0], p_o[1], "*", color="gold", mec="k", ms=14, label="target $p_O$")
-    circ = plt.Circle((p_o[0], p_o[1]), cfg["field"]["d0"], fill=False, ls="--", color="0.5",
-                      label=f"$d_0$ = {cfg['field']['d0']} m")
-    ax.add_patch(circ)
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_title(f"{cfg['name']}: {_paths_title(n)}, {cfg['stage']}")
+        ax.plot(*(p[k, :, j] for j in range(dim)), ".", color="tab:orange", ms=4, ls="none",
+                label="at stage switch")
+    if dim == 2:
+        p_o = cfg["field"]["p_o"]
+        ax.add_patch(plt.Circle((p_o[0], p_o[1]), cfg["field"]["d0"], fill=False, ls="--",
+                                color="0.5", label=f"$d_0$ = {cfg['field']['d0']} m"))
+    ax.set_title(f"{cfg['name']}: {_paths_title(n)}, {cfg['stage']}{_seed(ds)}")
     ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
     return fig
 
 
 def plot_clustering(ds: xr.Dataset) -> Figure:
-    """Clustering metric ``C = 1/Σ d_ij`` and ``C̄ = 1/mean d_ij`` over time."""
+    """Clustering metric ``C = 1/Σ d_ij`` and ``C̄ = 1/mean d_ij`` over time, each on its own
+    axes (they differ by the factor ``N(N-1)/2``)."""
     ds = _one(ds)
     p = ds["position"].values
     t = ds["time"].values
     dsum, how = pair_distance_sum_curve(p)
     n = p.shape[1]
-    fig, ax = plt.subplots(figsize=(7, 3.8))
+    fig, (ax, ax2) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
     ax.plot(t, 1.0 / dsum, color="tab:blue", label="$C = 1/\\sum d_{ij}$" + how)
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("C [1/m]", color="tab:blue")
-    ax.set_yscale("log")
-    ax2 = ax.twinx()
-    ax2.plot(t, n * (n - 1) / 2 / dsum, color="tab:red", ls="--", label="$\\bar C$")
-    ax2.set_ylabel("$\\bar C$ = 1/mean $d_{ij}$ [1/m]", color="tab:red")
-    ax2.set_yscale("log")
-    _mark_switch(ax, ds)
-    ax.legend(loc="upper left", fontsize=8)
-    ax.set_title("clustering metric")
+    ax.set_ylabel("C [1/m]")
+    ax2.plot(t, n * (n - 1) / 2 / dsum, color="tab:red", label="$\\bar C$ = 1/mean $d_{ij}$"
+             + how)
+    ax2.set_ylabel("$\\bar C$ [1/m]")
+    ax2.set_xlabel("time [s]")
+    for a in (ax, ax2):
+        a.set_yscale("log")
+        _mark_switch(a, ds)
+        a.legend(loc="best", fontsize=8)
+    ax.set_title(f"clustering metric{_seed(ds)}")
     fig.tight_layout()
     return fig
 
@@ -158,7 +192,7 @@ def plot_min_distance(ds: xr.Dataset) -> Figure:
     ax.set_ylabel("distance [m]")
     ax.set_ylim(bottom=0)
     ax.legend(fontsize=8)
-    ax.set_title("minimum pairwise distance")
+    ax.set_title(f"minimum pairwise distance{_seed(ds)}")
     fig.tight_layout()
     return fig
 
@@ -183,7 +217,7 @@ def plot_cruise_signals(ds: xr.Dataset, agents: tuple[int, ...] = (0, 1, 2)) -> 
         if finite.any():
             axes[1].set_xlim(t[0], t[finite][-1] * 1.05)
     axes[0].legend(fontsize=8, ncol=4)
-    axes[0].set_title("cruise stage: commanded acceleration and sliding variable")
+    axes[0].set_title(f"cruise stage: commanded acceleration and sliding variable{_seed(ds)}")
     axes[1].set_xlabel("time [s]")
     fig.tight_layout()
     return fig
@@ -195,52 +229,55 @@ def plot_overview(ds: xr.Dataset) -> Figure:
     cfg = _cfg(ds)
     p = ds["position"].values
     t = ds["time"].values
-    n = p.shape[1]
-    fig, axs = plt.subplots(2, 2, figsize=(11, 8))
-    ax = axs[0, 0]
-    for i in _shown(n):
-        ax.plot(p[:, i, 0], p[:, i, 1], lw=0.7)
-    ms = 4 if n <= MAX_PATHS else 1
-    ax.plot(p[0, :, 0], p[0, :, 1], "o", mfc="none", mec="k", ms=ms, label="start")
-    ax.plot(p[-1, :, 0], p[-1, :, 1], "x", color="crimson", ms=ms, label="end")
-    ax.plot(*cfg["field"]["p_o"][:2], "*", color="gold", mec="k", ms=12, label="target")
-    ax.set_aspect("equal", adjustable="datalim")
+    n, dim = p.shape[1], p.shape[2]
+    fig = plt.figure(figsize=(11, 8))
+    ax = _axes3d(fig, 2, 2, 1) if dim == 3 else fig.add_subplot(2, 2, 1)
+    _draw_paths(ax, p, cfg, 4 if n <= MAX_PATHS else 1)
     ax.set_title(f"paths ({_paths_title(n)})")
     ax.legend(fontsize=7)
     dsum, how = pair_distance_sum_curve(p)
-    ax = axs[0, 1]
+    ax = fig.add_subplot(2, 2, 2)
     ax.plot(t, n * (n - 1) / 2 / dsum)
     ax.set_yscale("log")
-    ax.set_title("$\\bar C$ = 1/mean $d_{ij}$ [1/m]" + how)
+    ax.set_ylabel("$\\bar C$ [1/m]")
+    ax.set_title("$\\bar C$ = 1/mean $d_{ij}$" + how)
     _mark_switch(ax, ds)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=7)
-    ax = axs[1, 0]
-    ax.plot(t, ds["min_distance"], "k", lw=1)
-    ax.axhline(cfg["field"]["d_s"], color="crimson", ls="--", label="$d_s$")
+    ax = fig.add_subplot(2, 2, 3)
+    ax.plot(t, ds["min_distance"], "k", lw=1, label="min $d_{ij}$")
+    ax.axhline(cfg["field"]["d_s"], color="crimson", ls="--",
+               label=f"$d_s$ = {cfg['field']['d_s']} m")
     ax.set_ylim(bottom=0)
-    ax.set_title("min pairwise distance [m]")
+    ax.set_ylabel("distance [m]")
+    ax.set_title("minimum pairwise distance")
     _mark_switch(ax, ds)
     ax.legend(fontsize=7)
-    ax = axs[1, 1]
+    ax.set_xlabel("time [s]")
+    ax = fig.add_subplot(2, 2, 4)
+    ax.set_xlabel("time [s]")
     if "a_cmd" in ds:
         for a in range(min(3, n)):
             ax.plot(t, ds["a_cmd"].values[:, a, 0], lw=0.8, label=f"UAV {a}")
-        ax.set_title("cruise $a_{cmd,x}$ [m/s²]")
+        ax.set_ylabel("$a_{cmd,x}$ [m/s²]")
+        ax.set_title("cruise: commanded acceleration (x)")
         ax.legend(fontsize=7)
     elif "v_cmd" in ds:
         for a in range(min(3, n)):
             ax.plot(t, ds["v_cmd"].values[:, a], lw=0.8, label=f"UAV {a}")
-        ax.set_title("cluster speed command v [m/s]")
-    for a in axs[1]:
-        a.set_xlabel("time [s]")
-    fig.suptitle(f"uavswarm {cfg['name']}")
+        ax.set_ylabel("v [m/s]")
+        ax.set_title("cluster: speed command")
+        ax.legend(fontsize=7)
+    fig.suptitle(f"uavswarm {cfg['name']}{_seed(ds)}")
     fig.tight_layout()
     return fig
 
 
+from uavswarm.viz.formation import plot_formation  # noqa: E402 (it uses the helpers above)
+
 PLOTS = {
     "trajectories.png": plot_trajectories,
+    "formation.png": plot_formation,
     "clustering.png": plot_clustering,
     "min_distance.png": plot_min_distance,
     "cruise_signals.png": plot_cruise_signals,

@@ -171,7 +171,7 @@ def compare_page(out: Path) -> Page:
                               margin={"l": 70, "r": 20, "t": 70, "b": 80})
             sections.append(Section(f"bars-{s}", f"{s}: a metric by method",
                                     html(fig, f"bars-{s}"),
-                                    note=f"blue: PASS, red: FAIL; error bars: 95 % interval. "
+                                    note="blue: PASS, red: FAIL; error bars: 95 % interval. "
                                          "Pick the metric in the menu."))
     md = out / "comparison.md"
     if md.is_file():

@@ -8,6 +8,7 @@ whole), the stage of each sample and the view window that follows the swarm.
 
 from __future__ import annotations
 
+import itertools
 import json
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -81,7 +82,7 @@ class RunView:
         else:
             edges = np.concatenate([[0], np.cumsum(chunks[0])])
         idx = np.asarray(idx)
-        for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+        for lo, hi in itertools.pairwise(edges):
             sel = idx[(idx >= lo) & (idx < hi)]
             if sel.size == 0:
                 continue
