@@ -80,11 +80,15 @@ def test_report_in_headless_chromium(report: Path, tmp_path: Path) -> None:
             info = page.evaluate("""() => {
                 const gd = document.getElementById('swarm');
                 const sg = document.getElementById('signals');
-                return {traces: gd.data.length, frames: gd._transitionData._frames.length,
+                const ids = [...document.querySelectorAll('[id]')].map(e => e.id);
+                return {unique_ids: new Set(ids).size === ids.length,
+                        graph_div: gd.classList.contains('plotly-graph-div'),
+                        traces: gd.data.length, frames: gd._transitionData._frames.length,
                         points: gd._fullData[0]._length, active: gd._fullLayout.sliders[0].active,
                         signal_traces: sg.data.length,
                         drawn: gd.querySelectorAll('.scatterlayer .point').length};
             }""")
+            assert info["unique_ids"] and info["graph_div"]
             assert info["traces"] == 3  # UAVs, target, d_0 ring
             assert info["frames"] == FRAMES
             assert info["points"] == 6 and info["drawn"] >= 6

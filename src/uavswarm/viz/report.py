@@ -31,6 +31,7 @@ MAX_SELECTABLE = 20
 """``|s|`` and ``a_cmd`` traces for at most this many UAVs (three shown, the rest in the legend)."""
 MAX_CURVE_SAMPLES = 600
 STAGE_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c")
+COLOUR_NAMES = ("blue", "orange", "green")
 
 
 @dataclass
@@ -80,7 +81,9 @@ class FigureHtml:
 
     def __call__(self, fig: Any, div_id: str) -> str:
         html = fig.to_html(full_html=False, include_plotlyjs=self.first, div_id=div_id,
-                           auto_play=False, config={"displaylogo": False, "responsive": True})
+                           auto_play=False, default_height=f"{fig.layout.height or 450}px",
+                           default_width=f"{fig.layout.width}px" if fig.layout.width else "100%",
+                           config={"displaylogo": False})
         self.first = False
         return html
 
@@ -154,7 +157,7 @@ def swarm_figure(view: RunView, n_frames: int) -> tuple[Any, int, str]:
     step_args = {"mode": "immediate", "frame": {"duration": 0, "redraw": True},
                  "transition": {"duration": 0}}
     fig.update_layout(
-        height=620, margin={"l": 60, "r": 20, "t": 40, "b": 40},
+        height=720, width=820, margin={"l": 60, "r": 20, "t": 40, "b": 40},
         xaxis={"title": {"text": "x [m]"}, **ranges(0)["xaxis"]},
         yaxis={"title": {"text": "y [m]"}, "scaleanchor": "x", "scaleratio": 1,
                **ranges(0)["yaxis"]},
@@ -168,13 +171,13 @@ def swarm_figure(view: RunView, n_frames: int) -> tuple[Any, int, str]:
                           {"label": "Pause", "method": "animate",
                            "args": [[None], {"mode": "immediate",
                                              "frame": {"duration": 0, "redraw": False}}]}]}],
-        sliders=[{"active": 0, "x": 0.12, "len": 0.88, "y": -0.04,
+        sliders=[{"active": 0, "x": 0.16, "len": 0.84, "y": -0.04,
                   "currentvalue": {"prefix": "t = "},
                   "steps": [{"label": label(k), "method": "animate",
                              "args": [[str(f)], step_args]} for f, k in enumerate(idx)]}])
     note = (f"{shown.size} of {view.n} UAVs drawn (an even stride). " if shown.size < view.n
             else "") + f"{idx.size} frames over {t[idx[0]]:g}-{t[idx[-1]]:g} s; colour = stage ("
-    note += ", ".join(f"{STAGE_COLOURS[j % 3]} {n}" for j, n in enumerate(names)) + ")."
+    note += ", ".join(f"{COLOUR_NAMES[j % 3]}: {n}" for j, n in enumerate(names)) + ")."
     if view.dim == 3:
         note += " x-y projection of a 3-D run."
     return fig, idx.size, note
