@@ -99,10 +99,17 @@ def test_report_in_headless_chromium(report: Path, tmp_path: Path) -> None:
                 "() => document.getElementById('swarm')._fullLayout.sliders[0].active >= 2",
                 timeout=10_000)
             shot = page.screenshot(full_page=False)
+            assert not errors, errors
+            assert not outside, outside
+            # the guard itself: a page that reaches out is caught
+            probe = tmp_path / "probe.html"
+            probe.write_text('<img src="http://192.0.2.1/x.png"><script>console.error("x")'
+                             "</script>")
+            page.goto(probe.as_uri(), wait_until="load")
+            page.wait_for_timeout(200)
+            assert outside and outside[0].startswith("http://192.0.2.1/") and "x" in errors
         finally:
             ctx.close()
-    assert not errors, errors
-    assert not outside, outside
     import matplotlib.image as mpimg
 
     img = mpimg.imread(io.BytesIO(shot), format="png")[..., :3]

@@ -47,6 +47,7 @@ DENSITY_BINS = 320
 MARGIN = 1.15  # the window's half-width over the swarm's
 MIN_HALF = 2.0  # m, the narrowest window's half-width
 TRAIL_POINTS = 40  # at most this many recorded samples per trail
+TRAIL_VALUES = 4e6  # at most this many UAV positions held for the trails (64 MB in 2-D)
 
 
 @dataclass(frozen=True)
@@ -96,18 +97,26 @@ def _first_pass(view: RunView, idx: Array) -> tuple[Array, Array, Array]:
         dsum, _ = subset_pair_distance_sum(q, view.n)
     c_bar = view.n * (view.n - 1) / 2 / dsum
     raw_c, raw_h = np.array(centres), np.array(halves)
-    cen, half = view_windows(raw_c, raw_h)
+    cen, half = view_windows(raw_c, raw_h, view.t[idx])
     need = np.abs(raw_c - cen).max(axis=1) + raw_h  # the smoothed window still holds the swarm
     return cen, np.maximum(np.maximum(half, need) * MARGIN, MIN_HALF), c_bar
 
 
-def _trails(p_all: Array, t: Array, k: int, trail: float) -> Array:
-    """Segments ``(N, m, 2)`` of every UAV's path over the last ``trail`` seconds up to ``k``."""
-    k0 = int(np.searchsorted(t, t[k] - trail))
-    ks = np.unique(np.linspace(k0, k, TRAIL_POINTS).round().astype(int))
-    if ks.size < 2:
-        ks = np.array([k, k])
-    return np.transpose(p_all[ks, :, :2], (1, 0, 2))
+def _trail_samples(t: Array, n: int, budget: float = TRAIL_VALUES) -> Array:
+    """Recorded samples kept for the trails: every ``s``-th, ``s`` the smallest stride that
+    keeps ``len(t) / s * n`` positions within ``budget``."""
+    stride = max(1, int(np.ceil(t.size * n / budget)))
+    return np.unique(np.append(np.arange(0, t.size, stride), t.size - 1))
+
+
+def _trails(p_tr: Array, t_tr: Array, t_k: float, p_k: Array, trail: float) -> Array:
+    """Segments ``(N, m, 2)`` of every UAV's path over the last ``trail`` seconds up to
+    ``t_k``, from the kept samples ``p_tr (S, N, ≥2)`` at ``t_tr`` and ending at ``p_k``."""
+    k0, k1 = np.searchsorted(t_tr, [t_k - trail, t_k])
+    ks = np.unique(np.linspace(k0, max(k0, k1 - 1), TRAIL_POINTS).round().astype(int))
+    ks = ks[(ks < t_tr.size) & (t_tr[np.minimum(ks, t_tr.size - 1)] <= t_k)]
+    pts = np.concatenate([p_tr[ks, :, :2], p_k[None, :, :2]], axis=0)
+    return np.transpose(pts, (1, 0, 2))
 
 
 def animate(view: RunView, out: Path, *, fps: int = 20, n_frames: int = 300,
@@ -181,22 +190,24 @@ def animate(view: RunView, out: Path, *, fps: int = 20, n_frames: int = 300,
                           extent=(0, 1, 0, 1), zorder=1)
         fig.colorbar(image, ax=ax, fraction=0.04, pad=0.01).set_label("UAVs per pixel",
                                                                        fontsize=8)
-        p_all = None
     else:
-        p_all = np.asarray(view.ds["position"].values, dtype=float)
-        theta = view.headings(np.arange(t.size))
+        k_tr = _trail_samples(t, view.n)
+        t_tr = t[k_tr]
+        p_tr = np.asarray(view.ds["position"].isel(time=k_tr).values, dtype=float)
+        p0 = p_tr[0]
+        theta = view.headings(idx)
         trails = LineCollection([], colors="0.55", linewidths=0.8, alpha=0.7, zorder=2)
         ax.add_collection(trails)
         discs = EllipseCollection(np.full(view.n, d_s), np.full(view.n, d_s), np.zeros(view.n),
-                                  units="xy", offsets=p_all[0, :, :2],
+                                  units="xy", offsets=p0[:, :2],
                                   offset_transform=ax.transData, facecolors="none",
                                   edgecolors="crimson", linewidths=0.6, zorder=3)
         ax.add_collection(discs)
-        dots = ax.scatter(p_all[0, :, 0], p_all[0, :, 1], s=18 if view.n <= 200 else 4,
+        dots = ax.scatter(p0[:, 0], p0[:, 1], s=18 if view.n <= 200 else 4,
                           zorder=4, edgecolors="none")
         arrows = None
         if theta is not None:
-            arrows = ax.quiver(p_all[0, :, 0], p_all[0, :, 1], np.cos(theta[0]),
+            arrows = ax.quiver(p0[:, 0], p0[:, 1], np.cos(theta[0]),
                                np.sin(theta[0]), angles="xy", scale_units="width", scale=28,
                                width=0.003, color="0.15", zorder=4)
         for j, name in enumerate(stages):
@@ -230,10 +241,11 @@ def animate(view: RunView, out: Path, *, fps: int = 20, n_frames: int = 300,
                 dots.set_color(colour)
                 discs.set_offsets(p[:, :2])
                 discs.set_visible(h < 30 * d_s)
-                trails.set_segments(list(_trails(p_all, t, k, trail)) if trail > 0 else [])
+                trails.set_segments(list(_trails(p_tr, t_tr, t[k], p, trail)) if trail > 0
+                                    else [])
                 if arrows is not None:
                     arrows.set_offsets(p[:, :2])
-                    arrows.set_UVC(np.cos(theta[k]), np.sin(theta[k]))
+                    arrows.set_UVC(np.cos(theta[f]), np.sin(theta[f]))
             stamp.set_text(f"t = {t[k]:7.2f} s   {stages[stage[k]]} stage\n"
                            f"view {2 * h:.3g} m across")
             for cur in cursors:

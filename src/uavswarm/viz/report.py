@@ -124,7 +124,7 @@ def swarm_figure(view: RunView, n_frames: int) -> tuple[Any, int, str]:
         half.append(h)
         pts.append(p[shown, :2])
     raw_c, raw_h = np.array(cen), np.array(half)
-    c_s, h_s = view_windows(raw_c, raw_h)
+    c_s, h_s = view_windows(raw_c, raw_h, t[idx])
     half_w = np.maximum(np.maximum(h_s, np.abs(raw_c - c_s).max(axis=1) + raw_h) * 1.15, 2.0)
     d0 = float(view.cfg["field"]["d0"])
     ang = np.linspace(0, 2 * np.pi, 90)

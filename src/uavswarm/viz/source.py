@@ -155,10 +155,15 @@ def frame_samples(t: Array, n_frames: int) -> Array:
     return np.unique(np.clip(np.searchsorted(t, want), 0, t.size - 1))
 
 
-def view_windows(centres: Array, half: Array, smooth: float = 0.25) -> tuple[Array, Array]:
+def view_windows(centres: Array, half: Array, t: Array) -> tuple[Array, Array]:
     """Smoothed window centre ``(F, 2)`` and half-width ``(F,)`` of a view that follows the
-    swarm: ``w_k = w_{k-1} + a (h_k - w_{k-1})`` forward and backward (zero lag), ``a = smooth``.
-    """
+    swarm, at frame times ``t (F,)``: ``w_k = w_{k-1} + a (h_k - w_{k-1})`` forward and backward
+    (zero lag), ``a = 1 - exp(-Δt/τ)`` with ``τ`` 1 % of the animated time span, so the
+    smoothing does not depend on the number of frames."""
+    dt = float(np.mean(np.diff(t))) if t.size > 1 else 1.0
+    tau = max((t[-1] - t[0]) / 100, 1e-12) if t.size > 1 else 1.0
+    smooth = 1.0 - np.exp(-dt / tau)
+
     def filt(x: Array) -> Array:
         y = np.array(x, dtype=float)
         for k in range(1, len(y)):
