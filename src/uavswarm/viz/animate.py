@@ -28,15 +28,10 @@ from matplotlib.animation import FFMpegWriter
 from matplotlib.collections import EllipseCollection, LineCollection
 from matplotlib.colors import LogNorm
 
+from uavswarm import metrics
 from uavswarm.viz.outfile import MARKER, add_gif_comment
 from uavswarm.viz.plots import clustering_subset, subset_pair_distance_sum
-from uavswarm.viz.source import (
-    RunView,
-    frame_samples,
-    swarm_box,
-    switch_time,
-    view_windows,
-)
+from uavswarm.viz.source import RunView, follow, frame_samples, switch_time
 
 Array = np.ndarray
 
@@ -81,25 +76,12 @@ def probe(path: Path) -> tuple[int, float]:
 def _first_pass(view: RunView, idx: Array) -> tuple[Array, Array, Array]:
     """Window centres ``(F, 2)``, half-widths ``(F,)`` and ``C̄`` at the frames ``(F,)``."""
     sub = clustering_subset(view.n)
-    target = view.p_o[:2]
-    centres, halves, kept = [], [], []
-    for _, p in view.positions(idx):
-        c, h = swarm_box(p[:, :2], target, include_target=np.inf)
-        centres.append(c)
-        halves.append(h)
-        kept.append(p if sub is None else p[sub])
+    cen, half, kept = follow(view, idx, lambda p: p if sub is None else p[sub],
+                             MARGIN, MIN_HALF)
     q = np.stack(kept)
-    if sub is None:
-        from uavswarm import metrics
-
-        dsum = metrics.pair_distance_sum(q)
-    else:
-        dsum, _ = subset_pair_distance_sum(q, view.n)
-    c_bar = view.n * (view.n - 1) / 2 / dsum
-    raw_c, raw_h = np.array(centres), np.array(halves)
-    cen, half = view_windows(raw_c, raw_h, view.t[idx])
-    need = np.abs(raw_c - cen).max(axis=1) + raw_h  # the smoothed window still holds the swarm
-    return cen, np.maximum(np.maximum(half, need) * MARGIN, MIN_HALF), c_bar
+    dsum = (metrics.pair_distance_sum(q) if sub is None
+            else subset_pair_distance_sum(q, view.n)[0])
+    return cen, half, view.n * (view.n - 1) / 2 / dsum
 
 
 def _trail_samples(t: Array, n: int, budget: float = TRAIL_VALUES) -> Array:

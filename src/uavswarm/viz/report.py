@@ -21,7 +21,7 @@ import numpy as np
 from uavswarm import __version__
 from uavswarm.viz.outfile import MARKER
 from uavswarm.viz.plots import clustering_subset, pair_distance_sum_curve
-from uavswarm.viz.source import RunView, frame_samples, swarm_box, switch_time, view_windows
+from uavswarm.viz.source import RunView, follow, frame_samples, switch_time
 
 Array = np.ndarray
 
@@ -117,15 +117,7 @@ def swarm_figure(view: RunView, n_frames: int) -> tuple[Any, int, str]:
     stage = view.stage_index()
     names = view.stage_names()
     target = view.p_o[:2]
-    pts, cen, half = [], [], []
-    for _, p in view.positions(idx):
-        c, h = swarm_box(p[:, :2], target, include_target=np.inf)
-        cen.append(c)
-        half.append(h)
-        pts.append(p[shown, :2])
-    raw_c, raw_h = np.array(cen), np.array(half)
-    c_s, h_s = view_windows(raw_c, raw_h, t[idx])
-    half_w = np.maximum(np.maximum(h_s, np.abs(raw_c - c_s).max(axis=1) + raw_h) * 1.15, 2.0)
+    c_s, half_w, pts = follow(view, idx, lambda p: p[shown, :2])
     d0 = float(view.cfg["field"]["d0"])
     ang = np.linspace(0, 2 * np.pi, 90)
     hover = [f"UAV {i}" for i in shown]

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import itertools
 import json
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -175,12 +175,29 @@ def view_windows(centres: Array, half: Array, t: Array) -> tuple[Array, Array]:
     return filt(centres), filt(half)
 
 
-def swarm_box(p: Array, target: Array, include_target: float) -> tuple[Array, float]:
-    """Centre and half-width of a square holding the central 99 % of the UAVs of ``p (N, 2)``,
-    and the target when it lies within ``include_target`` m of the swarm's centre."""
+def swarm_box(p: Array, target: Array) -> tuple[Array, float]:
+    """Centre and half-width of a square holding the central 99 % of the UAVs of ``p (N, 2)``
+    (all of them up to 200 UAVs) and the target."""
     lo, hi = (np.percentile(p, [0.5, 99.5], axis=0) if p.shape[0] > 200
               else (p.min(axis=0), p.max(axis=0)))
-    if np.linalg.norm((lo + hi) / 2 - target) < include_target:
-        lo, hi = np.minimum(lo, target), np.maximum(hi, target)
-    centre = (lo + hi) / 2
-    return centre, float(max(hi - lo) / 2)
+    lo, hi = np.minimum(lo, target), np.maximum(hi, target)
+    return (lo + hi) / 2, float(max(hi - lo) / 2)
+
+
+def follow(view: RunView, idx: Array, keep: Callable[[Array], Any], margin: float = 1.15,
+           min_half: float = 2.0) -> tuple[Array, Array, list[Any]]:
+    """Window centres ``(F, 2)`` and half-widths ``(F,)`` of a view that follows the swarm and
+    the target through the frames ``idx`` (smoothed by :func:`view_windows`, widened where
+    needed so that every window still holds its frame's box, times ``margin``, at least
+    ``min_half``), and ``keep(p)`` of every frame's positions ``p (N, dim)``."""
+    target = view.p_o[:2]
+    centres, halves, kept = [], [], []
+    for _, p in view.positions(idx):
+        c, h = swarm_box(p[:, :2], target)
+        centres.append(c)
+        halves.append(h)
+        kept.append(keep(p))
+    raw_c, raw_h = np.array(centres), np.array(halves)
+    cen, half = view_windows(raw_c, raw_h, view.t[idx])
+    need = np.abs(raw_c - cen).max(axis=1) + raw_h
+    return cen, np.maximum(np.maximum(half, need) * margin, min_half), kept
