@@ -259,11 +259,11 @@ def animate(
     if out is not None and out.suffix.lower() in (".gif", ".mp4") and out.suffix != suffix:
         fail(f"--out {str(out)!r}: a {out.suffix} file needs "
              f"{'--gif' if out.suffix.lower() == '.gif' else 'no --gif'}")
-    target = _out_file(results, out, f"swarm{suffix}", (suffix,), force)
     try:
         view = open_view(results, seed)
     except ViewError as e:
         fail(str(e))
+    target = _out_file(results, out, f"swarm{suffix}", (suffix,), force)
     with Progress(TextColumn("[bold]{task.description}"), BarColumn(), TextColumn(
             "{task.completed}/{task.total}"), TimeElapsedColumn(), console=err_console,
             disable=quiet) as bar:
