@@ -96,3 +96,17 @@ def test_streamed_zarr_run_density_view(tmp_path: Path, monkeypatch: pytest.Monk
     html = (out / "report.html").read_text()
     assert f'content="{MARKER} report' in html[:2000]
     assert not re.findall(r"<script[^>]*\bsrc=[^>]*http", html)
+
+
+def test_report_of_a_chosen_seed(small_run: Path, tmp_path: Path) -> None:
+    import json
+
+    out = tmp_path / "s1.html"
+    code, text = cli("report", str(small_run), "--seed", "1", "--frames", "3", "--out", str(out))
+    assert code == 0, text
+    html = out.read_text()
+    assert "seed 1 (2 of 2 seeds)" in html
+    m = json.loads((small_run / "metrics.json").read_text())
+    row = next(r for r in m["per_seed"] if r["seed"] == 1)
+    assert "<th class=\"\">seed 1</th>" in html and "mean of 2 seeds" in html
+    assert f"<td class=\"\">{row['final_C_bar']:.4g}</td>" in html

@@ -242,12 +242,15 @@ def signals_figure(view: RunView) -> tuple[Any, str]:
     return fig, note
 
 
-def _metrics_table(m: dict[str, Any]) -> Table:
+def _metrics_table(m: dict[str, Any], seed: int) -> Table:
     if "mean" in m:
         ci = m.get("ci95", {})
-        rows = [[k, fmt(v), "—" if not ci.get(k) else f"[{fmt(ci[k][0])}, {fmt(ci[k][1])}]"]
+        mine = next((r for r in m.get("per_seed", []) if r.get("seed") == seed), {})
+        rows = [[k, fmt(mine.get(k)), fmt(v),
+                 "—" if not ci.get(k) else f"[{fmt(ci[k][0])}, {fmt(ci[k][1])}]"]
                 for k, v in m["mean"].items()]
-        return Table(["metric", f"mean of {m.get('n_seeds', '?')} seeds", "95 % interval"], rows)
+        return Table(["metric", f"seed {seed}", f"mean of {m.get('n_seeds', '?')} seeds",
+                      "95 % interval"], rows)
     return Table(["metric", "value"], [[k, fmt(v)] for k, v in m.items()
                                        if k not in ("scenario", "stage")])
 
@@ -284,7 +287,7 @@ def run_page(view: RunView, metrics: dict[str, Any] | None, config_text: str,
                 Section("signals", "Signals", html(sig, "signals"), note=signote)]
     if metrics is not None:
         sections.append(Section("metrics", "Metrics (metrics.json)",
-                                table=_metrics_table(metrics)))
+                                table=_metrics_table(metrics, view.seed)))
     sections.append(Section("config", "Config", pre=config_text))
     a = view.ds.attrs
     prov = [("scenario", view.cfg["name"]), ("seed", str(view.seed)),

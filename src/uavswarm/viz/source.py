@@ -57,9 +57,10 @@ class RunView:
 
     @property
     def seed_label(self) -> str:
-        """``"seed K"``, with ``" of M"`` seeds when the result holds a batch."""
-        return f"seed {self.seed}" + (f" (1 of {len(self.seeds)} seeds)"
-                                      if len(self.seeds) > 1 else "")
+        """``"seed K"``, with ``" (i of M seeds)"`` when the result holds a batch."""
+        return f"seed {self.seed}" + (
+            f" ({self.seeds.index(self.seed) + 1} of {len(self.seeds)} seeds)"
+            if len(self.seeds) > 1 else "")
 
     def stage_names(self) -> list[str]:
         stages = self.ds.attrs.get("stages", self.cfg["stage"]).split(",")
