@@ -18,6 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from uavswarm.fields import schedules
 from uavswarm.placement import placement_error
 from uavswarm.reaching import reaching_laws
+from uavswarm.sensing_config import FaultsConfig, SensingConfig, sensing_errors
 
 
 class ConfigError(ValueError):
@@ -272,6 +273,8 @@ class Scenario(Strict):
     mission: MissionConfig = Field(default_factory=MissionConfig)
     time: TimeConfig = Field(default_factory=TimeConfig)
     disturbance: DisturbanceConfig = Field(default_factory=DisturbanceConfig)
+    sensing: SensingConfig = Field(default_factory=SensingConfig)
+    faults: FaultsConfig = Field(default_factory=FaultsConfig)
     metrics: MetricsConfig = Field(default_factory=MetricsConfig)
     output: OutputConfig = Field(default_factory=OutputConfig)
 
@@ -310,6 +313,8 @@ class Scenario(Strict):
                 raise ValueError(f"disturbance.gusts.{i}.agents must lie in [0, {self.n_agents})")
         if self.time.Tc * 2 > self.time.duration:
             raise ValueError("time.duration must cover at least two control periods")
+        if (msg := sensing_errors(self)) is not None:
+            raise ValueError(msg)
         msg = placement_error(self.n_agents, self.dim, self.initial.side, self.initial.min_spacing)
         if msg is not None:
             raise ValueError(msg)

@@ -7,6 +7,13 @@ dimension ``B`` (seeds or parameter points) runs through every array; each membe
 disturbances from its own seeded stream, so a member's result does not depend on the batch it
 runs in.
 
+Limited sensing and faults (optional): with a :class:`uavswarm.sensing.SensingModel` the
+controller gets, besides the state, a :class:`~uavswarm.sensing.View` of its neighbours
+(``step(ctrl_state, t, x, view)``); with fault events (:mod:`uavswarm.faults`) the engine
+stops lost UAVs through the plant, scales and caps commands through :meth:`Plant.actuate`,
+counts collisions over the UAVs still present and records ``uav_status`` (and, with a view,
+``sensing_components``).
+
 Events: the minimum pairwise distance is checked at every control sample and a violation of
 ``d_s`` is counted (collision).  A batch member whose state goes non-finite is marked failed
 (``events["failed"]``, ``"failure_time"``, ``"failure_reason"``) and frozen at its last finite
@@ -23,7 +30,9 @@ from typing import Any
 
 import numpy as np
 
+from uavswarm import faults as F
 from uavswarm.plants import Edit, Plant
+from uavswarm.sensing import SensingModel, observe, view_components
 
 Array = np.ndarray
 
@@ -32,8 +41,9 @@ class SimulationError(RuntimeError):
     """The simulation cannot go on (non-finite state)."""
 
 
-StepFn = Callable[[dict, float, Array], tuple[Any, dict, dict[str, Array]]]
-"""``step(ctrl_state, t, x_measured) -> (command, ctrl_state, signals)``."""
+StepFn = Callable[..., tuple[Any, dict, dict[str, Array]]]
+"""``step(ctrl_state, t, x_measured[, view]) -> (command, ctrl_state, signals)`` (``view`` only
+when the run has a sensing model)."""
 
 
 @dataclass(frozen=True)
@@ -169,7 +179,10 @@ def simulate(plant: Plant, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: flo
              min_distance: Callable[[Array], Array], d_s: float, record_every: int = 1,
              pre_sample: Callable[[int, float, Array, dict], tuple[Array, dict]] | None = None,
              progress: Callable[[int], None] | None = None,
-             recorder: MemoryRecorder | StreamRecorder | None = None) -> SimResult:
+             recorder: MemoryRecorder | StreamRecorder | None = None,
+             sensing: SensingModel | None = None,
+             sensing_rngs: Sequence[np.random.Generator] = (),
+             faults: Sequence[F.FaultEvent] | None = None) -> SimResult:
     """Run ``n_steps`` control periods from ``x0`` (``(B, N, n_x)``) and record every
     ``record_every``-th sample plus the last one (into ``recorder``; default: in memory).
 
@@ -178,6 +191,10 @@ def simulate(plant: Plant, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: flo
     (x, ctrl_state)`` runs before each sample (stage switches and hand-offs).  A member whose
     state goes non-finite is frozen and reported in ``events``; raises
     :class:`SimulationError` when every member has.
+
+    ``sensing``: the sensing model (``None``: the controller sees the exact state);
+    ``sensing_rngs`` one sensing stream per member (drawn from if the model is random);
+    ``faults``: fault events in time order (``None``: no faults, nothing recorded for them).
     """
     b, n, _ = x0.shape
     if disturbance.is_random and len(rngs) != b:
@@ -200,6 +217,9 @@ def simulate(plant: Plant, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: flo
     any_failed = False
     failure_time = np.full(b, np.nan)
     failure_reason = [""] * b
+    fstate = None if faults is None else F.initial_fault_state(b, n)
+    fi = 0
+    buffer = None
     for k in range(n_steps + 1):
         t = k * Tc
         while gi < len(gusts) and gusts[gi].t <= t + 1e-12:
@@ -207,13 +227,31 @@ def simulate(plant: Plant, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: flo
             gi += 1
         if pre_sample is not None:
             x, ctrl_state = pre_sample(k, t, x, ctrl_state)
+        while fstate is not None and fi < len(faults) and faults[fi].t <= t + 1e-12:
+            fstate, stopped = F.apply_event(fstate, faults[fi])
+            x = F.stop_edit(plant, x, stopped)
+            fi += 1
         x_meas = x
         if disturbance.position_noise_std > 0:
             noise = np.stack([r.standard_normal((n, dim)) for r in rngs])
             x_meas = x.copy()
             x_meas[..., pos] += disturbance.position_noise_std * noise
-        u, ctrl_state, sig = step(ctrl_state, t, x_meas)
-        dm = min_distance(plant.positions(x))
+        if sensing is None:
+            u, ctrl_state, sig = step(ctrl_state, t, x_meas)
+        else:
+            vel = (plant.velocities(x_meas) if plant.velocity_cols is not None
+                   else np.zeros((b, n, dim)))
+            view, buffer = observe(sensing, buffer, plant.positions(x_meas), vel,
+                                   None if fstate is None else fstate.present, sensing_rngs)
+            u, ctrl_state, sig = step(ctrl_state, t, x_meas, view)
+            sig = {**sig, "sensing_components": view_components(
+                view.seen, None if fstate is None else fstate.member)}
+        if fstate is None:
+            dm = min_distance(plant.positions(x))
+        else:
+            u = plant.actuate(u, F.command_gain(fstate), fstate.limit)
+            sig = {**sig, "uav_status": fstate.status.copy()}
+            dm = F.present_min_distance(plant.positions(x), fstate.present, min_distance)
         dmin[:, k] = dm
         bad = dm < d_s
         viol += bad
@@ -228,6 +266,8 @@ def simulate(plant: Plant, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: flo
         if np.any(noise_std > 0):
             noise = np.stack([r.standard_normal((n, n_d)) for r in rngs])
             d = d + noise_std * noise
+        if fstate is not None and (fstate.status >= F.OBSTACLE).any():
+            d = np.where((fstate.status >= F.OBSTACLE)[..., None], 0.0, d)  # stopped: no drift
         x_next = plant.advance(x, u, d, Tc)
         if not np.isfinite(x_next).all():  # rare: find the members that just failed
             finite = np.isfinite(x_next).all(axis=-1)  # (B, N)

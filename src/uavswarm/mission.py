@@ -18,10 +18,12 @@ from scipy.spatial import cKDTree
 
 from uavswarm.config import ConfigError, Scenario
 from uavswarm.engine import Disturbance, Gust, SimResult, StreamRecorder, simulate
+from uavswarm.faults import fault_events
 from uavswarm.fields import PiecewiseAffine, make_schedule
 from uavswarm.pairs import PairField
 from uavswarm.placement import placement_error
 from uavswarm.plants import Edit, Plant, make_plant
+from uavswarm.sensing import SensingModel, View
 from uavswarm.stages import (
     Mission,
     Stage,
@@ -50,6 +52,32 @@ def seed_streams(seed: int, disturbance: bool = True
     generator costs about as much as a 20-UAV initial state)."""
     a, b = np.random.SeedSequence(seed).spawn(2)
     return np.random.default_rng(a), np.random.default_rng(b) if disturbance else None
+
+
+def sensing_streams(seed: int) -> tuple[np.random.Generator, np.random.Generator]:
+    """The sensing and fault streams of one run: the third and fourth children of the run's
+    seed (the first two, :func:`seed_streams`, are unchanged by them)."""
+    s, f = np.random.SeedSequence(seed).spawn(4)[2:]
+    return np.random.default_rng(s), np.random.default_rng(f)
+
+
+def sensing_of(cfg: Scenario) -> SensingModel | None:
+    """The scenario's sensing model, or ``None`` when the controllers see every neighbour
+    within ``d_0`` exactly and at once and nothing fails (then no view is built at all)."""
+    sc = cfg.sensing
+    model = SensingModel(cfg.field.d0 if sc.range is None else sc.range, sc.max_neighbours,
+                         sc.noise_std, sc.delay_steps, sc.drop_prob)
+    return None if model.is_ideal(cfg.field.d0) and not cfg.faults.any else model
+
+
+def seeing(ctrl: Any, view: View | None) -> Any:
+    """``ctrl`` reading its neighbours from ``view`` (itself when ``view`` is ``None``)."""
+    if view is None:
+        return ctrl
+    if not hasattr(ctrl, "with_view"):
+        raise ConfigError(f"controller {type(ctrl).__name__} cannot read a limited view of its "
+                          "neighbours (no with_view); drop the [sensing] and [faults] tables")
+    return ctrl.with_view(view)
 
 
 def spaced_uniform(rng: np.random.Generator, n: int, center: Array, side: float,
@@ -191,7 +219,13 @@ def run_scenario(cfg: Scenario, seeds: list[int] | None = None, plant: Plant | N
                 "theta": np.stack([ic["theta"] for ic in ics])}
     field = pair_field_of(cfg).fixed_for(x0_parts["p"])  # the backend is chosen once per run
     x0 = plant.init(x0_parts)
-    common = dict(Tc=cfg.time.Tc, n_steps=cfg.n_steps, rngs=rngs,
+    b = len(seeds)
+    sensing = sensing_of(cfg)
+    extra = [sensing_streams(s) for s in seeds] if sensing is not None else []
+    faults = (fault_events(cfg.faults, b, cfg.n_agents, [f for _, f in extra])
+              if cfg.faults.any else None)
+    common = dict(Tc=cfg.time.Tc, n_steps=cfg.n_steps, rngs=rngs, sensing=sensing,
+                  sensing_rngs=[s for s, _ in extra], faults=faults,
                   disturbance=disturbance, min_distance=field.min_distance,
                   d_s=cfg.field.d_s, record_every=cfg.time.record_every, progress=progress,
                   recorder=None if stream_to is None else
@@ -203,8 +237,9 @@ def run_scenario(cfg: Scenario, seeds: list[int] | None = None, plant: Plant | N
         ctrl = entry.controller(cfg, field)
         read = _reader(plant, entry)
 
-        def step(cs: dict, t: float, x: Array) -> tuple[Any, dict, dict]:
-            return ctrl.step(cs, t, plant.positions(x), read(x))
+        def step(cs: dict, t: float, x: Array, view: View | None = None
+                 ) -> tuple[Any, dict, dict]:
+            return seeing(ctrl, view).step(cs, t, plant.positions(x), read(x))
 
         res = simulate(plant, step, _init(ctrl, entry, x0_parts), x0, **common)
     return Run(cfg, seeds, res, stage_names(entry), switch_time, plant, field.backend)
@@ -316,7 +351,7 @@ def _run_mission(cfg: Scenario, mission: Mission, plant: Plant, field: PairField
                 cs[leg.name] = ctrl.reset(cs[leg.name], entering)
         return x, cs
 
-    def step(cs: dict, t: float, x: Array) -> tuple[Any, dict, dict]:
+    def step(cs: dict, t: float, x: Array, view: View | None = None) -> tuple[Any, dict, dict]:
         stage = cs["stage"]
         p = plant.positions(x)
         sig: dict[str, Array] = {}
@@ -325,7 +360,7 @@ def _run_mission(cfg: Scenario, mission: Mission, plant: Plant, field: PairField
         for i, (leg, ctrl, read) in enumerate(zip(legs, ctrls, reads, strict=True)):
             active = stage == i
             if np.any(active):
-                u, cs[leg.name], sg = ctrl.step(cs[leg.name], t, p, read(x))
+                u, cs[leg.name], sg = seeing(ctrl, view).step(cs[leg.name], t, p, read(x))
                 cs["last"][leg.name] = sg
                 for key, kind in leg.signals.items():
                     sig[key] = _masked(active, sg[key], kind)

@@ -17,6 +17,9 @@ Protocol (:class:`Plant`), on state arrays ``x (B, N, n_x)``:
   (B, N, n_d)`` held; the plant chooses its inner steps (the built-ins: ``n_sub`` RK4 steps);
 * ``positions(x)``, ``velocities(x, u=None)``, ``headings(x)`` (``None`` without a heading);
 * ``apply_edit(x, edit) -> x``: an engine-side change (:class:`Edit`);
+* ``actuate(u, gain, limit) -> u`` (used by faults only): the command after an actuator
+  change, ``gain (B, N)`` times the command with its translational part capped at ``limit
+  (B, N)``;
 * ``extras`` (``{name: unit}``) and ``record_extras(x, u) -> {name: (B, N, ...)}``: what the
   plant wants recorded beside its state (written into ``trajectory.nc``); a plant whose
   velocity is not a state records ``"velocity"`` here.
@@ -42,7 +45,7 @@ from typing import Any, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 
-from uavswarm.models import double_integrator_rhs, rk4_substeps, unicycle_rhs
+from uavswarm.models import double_integrator_rhs, rk4_substeps, saturate_norm, unicycle_rhs
 from uavswarm.registry import Registry
 
 Array = np.ndarray
@@ -160,6 +163,11 @@ class PlantBase:
             return rk4_substeps(self.rhs, x, u, d, h, n_sub)
         return compiled(x, u, d, h, n_sub)
 
+    def actuate(self, u: Any, gain: Array, limit: Array) -> Any:
+        """An acceleration command after an actuator change: ``sat_{limit}(gain · a)``
+        (norm saturation per UAV)."""
+        return saturate_norm(gain[..., None] * u, limit[..., None])
+
 
 PlantFactory = Callable[..., Plant]
 plants: Registry[PlantFactory] = Registry("plant")
@@ -213,6 +221,12 @@ def unicycle_velocity(theta: Array, speed: Array) -> Array:
     return speed[..., None] * np.stack([np.cos(theta), np.sin(theta)], axis=-1)
 
 
+def unicycle_actuate(u: Array, gain: Array, limit: Array) -> Array:
+    """``(v, ω) -> (clip(g v, -limit, limit), g ω)`` per UAV."""
+    v = np.clip(gain * u[..., 0], -limit, limit)
+    return np.stack([v, gain * u[..., 1]], axis=-1)
+
+
 @dataclass(frozen=True)
 class Unicycle(PlantBase):
     """Unicycle (2-D), Eq. (38): ``[x, y, θ]``, command ``(v, ω)``, ``d`` a drift velocity."""
@@ -241,6 +255,10 @@ class Unicycle(PlantBase):
 
     def record_extras(self, x: Array, u: Array) -> dict[str, Array]:
         return {"velocity": self.velocities(x, u)}
+
+    def actuate(self, u: Array, gain: Array, limit: Array) -> Array:
+        """``(v, ω)`` after an actuator change: ``gain`` on both, ``|v| ≤ limit``."""
+        return unicycle_actuate(u, gain, limit)
 
     def _compiled(self, x: Array, u: Any, d: Array, h: float, n_sub: int) -> Array:
         """:func:`kernels.unicycle_rk4`: the RK4 stages of :meth:`rhs`, compiled."""
@@ -301,6 +319,14 @@ class MissionPlant(PlantBase):
 
     def record_extras(self, x: Array, u: tuple[Array, Array, Array]) -> dict[str, Array]:
         return {"velocity": self.velocities(x, u)}
+
+    def actuate(self, u: tuple[Array, Array, Array], gain: Array, limit: Array
+                ) -> tuple[Array, Array, Array]:
+        """Both stages' commands after an actuator change (the limit caps ``|a|`` and
+        ``|v|``)."""
+        a, vw, stage = u
+        return (saturate_norm(gain[..., None] * a, limit[..., None]),
+                unicycle_actuate(vw, gain, limit), stage)
 
     def _compiled(self, x: Array, u: Any, d: Array, h: float, n_sub: int) -> Array:
         """:func:`kernels.mission_rk4`: the RK4 stages of :meth:`rhs`, compiled."""

@@ -12,6 +12,7 @@ import numpy as np
 from uavswarm.fields import apf_law, attraction
 from uavswarm.models import saturate_norm
 from uavswarm.pairs import PairField
+from uavswarm.sensing import with_sensed_field
 
 Array = np.ndarray
 
@@ -23,6 +24,8 @@ class ApfController:
     k_a: float = 0.01
     damping: float = 0.5
     a_max: float = np.inf
+
+    with_view = with_sensed_field  # the controller on a limited view of its neighbours
 
     def init(self, p0: Array, v0: Array) -> dict[str, Array]:
         return {}

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -36,6 +36,7 @@ from uavswarm.control.olfati_saber import OlfatiSaberController, pair_difference
 from uavswarm.models import saturate_norm
 from uavswarm.pairs import PairField
 from uavswarm.registry import Registry
+from uavswarm.sensing import View
 
 Array = np.ndarray
 
@@ -142,8 +143,8 @@ baselines.register("olfati_saber_2", Baseline(
 
 
 # ============================================================================ Reynolds boids
-def boids_terms(p: Array, v: Array, p_o: Array, *, r_sep: float, r_nb: float
-                ) -> dict[str, Array]:
+def boids_terms(p: Array, v: Array, p_o: Array, *, r_sep: float, r_nb: float,
+                view: View | None = None) -> dict[str, Array]:
     """The four steering terms of Reynolds boids with a goal (MATH.md §6.2), unweighted:
 
         separation  Σ_{j∈N_i^sep} (p_i - p_j) / ||p_i - p_j||²,   N_i^sep = {j ≠ i: d_ij < r_sep}
@@ -151,19 +152,24 @@ def boids_terms(p: Array, v: Array, p_o: Array, *, r_sep: float, r_nb: float
         cohesion    (1/|N_i|) Σ_{j∈N_i} p_j - p_i
         goal        p_O - p_i
 
-    (alignment and cohesion are zero when ``N_i`` is empty)."""
-    z = pair_differences(p)  # p_j - p_i
+    (alignment and cohesion are zero when ``N_i`` is empty); with a sensing ``view`` the
+    differences are the received ones and the sets hold only seen UAVs."""
+    z = pair_differences(p) if view is None else view.rel  # p_j - p_i
     d2 = np.sum(z * z, axis=-1)
     n = p.shape[-2]
-    off = ~np.eye(n, dtype=bool)
+    off = ~np.eye(n, dtype=bool) if view is None else view.seen
     sep_w = np.where((d2 < r_sep * r_sep) & off, 1.0 / np.maximum(d2, 1e-12), 0.0)
     separation = -np.einsum("...ij,...ijk->...ik", sep_w, z)
     nb = ((d2 < r_nb * r_nb) & off).astype(float)
     cnt = nb.sum(axis=-1)[..., None]
     has = cnt > 0
     safe = np.maximum(cnt, 1.0)
-    alignment = np.where(has, np.einsum("...ij,...jk->...ik", nb, v) / safe - v, 0.0)
-    cohesion = np.where(has, np.einsum("...ij,...jk->...ik", nb, p) / safe - p, 0.0)
+    if view is None:
+        alignment = np.where(has, np.einsum("...ij,...jk->...ik", nb, v) / safe - v, 0.0)
+        cohesion = np.where(has, np.einsum("...ij,...jk->...ik", nb, p) / safe - p, 0.0)
+    else:
+        alignment = np.where(has, np.einsum("...ij,...ijk->...ik", nb, view.rel_v) / safe, 0.0)
+        cohesion = np.where(has, np.einsum("...ij,...ijk->...ik", nb, z) / safe, 0.0)
     return {"separation": separation, "alignment": alignment, "cohesion": cohesion,
             "goal": p_o - p}
 
@@ -196,13 +202,17 @@ class BoidsController:
     v_max: float = 5.0
     tau_v: float = 0.25
     a_max: float = 5.0
+    view: View | None = None  # what each UAV sees of the others (None: everything, exactly)
+
+    def with_view(self, view: View) -> BoidsController:
+        return replace(self, view=view)
 
     def init(self, p0: Array, v0: Array) -> dict[str, Array]:
         return {}
 
     def step(self, state: dict, t: float, p: Array, v: Array
              ) -> tuple[Array, dict, dict[str, Any]]:
-        tm = boids_terms(p, v, self.p_o, r_sep=self.r_sep, r_nb=self.r_nb)
+        tm = boids_terms(p, v, self.p_o, r_sep=self.r_sep, r_nb=self.r_nb, view=self.view)
         a = (self.w_sep * tm["separation"] + self.w_align * tm["alignment"]
              + self.w_coh * tm["cohesion"] + self.w_goal * tm["goal"] - self.damping * v)
         a = clamp_speed(a, v, self.v_max, self.tau_v)

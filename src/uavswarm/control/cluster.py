@@ -25,6 +25,7 @@ from uavswarm.control.cruise import wrap
 from uavswarm.fields import attraction, khatib_weight, pair_geometry, pair_jacobian
 from uavswarm.models import clip_unicycle
 from uavswarm.pairs import PairField
+from uavswarm.sensing import with_sensed_field
 
 Array = np.ndarray
 
@@ -86,6 +87,8 @@ class ClusterController:
     force_deadband: float = 1e-3
     d_s: float = 0.3
     Tc: float = 0.05
+
+    with_view = with_sensed_field  # the controller on a limited view of its neighbours
 
     def init(self, p0: Array, theta0: Array) -> dict[str, Array]:
         b_n = theta0.shape

@@ -21,6 +21,7 @@ import numpy as np
 from uavswarm.models import saturate_norm
 from uavswarm.pairs import PairField
 from uavswarm.reaching import reaching_laws
+from uavswarm.sensing import with_sensed_field
 
 Array = np.ndarray
 
@@ -99,6 +100,8 @@ class CruiseController:
     variant: str = "equilibrium"  # or "C2"
     mass: float = 1.0
     Tc: float = 0.05
+
+    with_view = with_sensed_field  # the controller on a limited view of its neighbours
 
     def init(self, p0: Array, v0: Array) -> dict[str, Array]:
         """Reference at rest at the initial positions; super-twisting integrator at zero."""

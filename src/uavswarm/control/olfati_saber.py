@@ -6,13 +6,14 @@ Algorithms 1 and 2) and the controller composing them; registered as the baselin
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 from typing import Any
 
 import numpy as np
 
 from uavswarm.models import saturate_norm
+from uavswarm.sensing import View
 
 Array = np.ndarray
 
@@ -148,22 +149,27 @@ def adjacency(p: Array, r: float, eps: float = 0.1, h: float = 0.2) -> Array:
 
 def alpha_control(p: Array, v: Array, *, d: float = 7.0, r: float = 8.4, eps: float = 0.1,
                   h: float = 0.2, a: float = 5.0, b: float = 5.0, c1: float = 1.0,
-                  c2: float = 2.0) -> Array:
+                  c2: float = 2.0, view: View | None = None) -> Array:
     """Flocking protocol of α-agents, Olfati-Saber (2006) Algorithm 1, Eq. (23), with weights:
 
         u_i^α = c_1 Σ_{j∈N_i} φ_α(||q_j - q_i||_σ) n_ij + c_2 Σ_{j∈N_i} a_ij(q) (p_j - p_i),
         n_ij = σ_ε(q_j - q_i),   N_i = {j ≠ i : ||q_j - q_i|| < r},
 
-    positions ``q = p`` and velocities ``p = v`` of shape ``(..., N, dim)``."""
-    z = pair_differences(p)
+    positions ``q = p`` and velocities ``p = v`` of shape ``(..., N, dim)``; with a sensing
+    ``view`` the differences are the received ones and ``N_i`` holds only seen UAVs."""
+    z = pair_differences(p) if view is None else view.rel
     zs = sigma_norm(z, eps)
     n = p.shape[-2]
-    nb = (np.sum(z * z, axis=-1) < r * r) & ~np.eye(n, dtype=bool)
+    nb = (np.sum(z * z, axis=-1) < r * r) & (~np.eye(n, dtype=bool) if view is None
+                                             else view.seen)
     r_a, d_a = float(sigma_scalar(r, eps)), float(sigma_scalar(d, eps))
     w_grad = np.where(nb, phi_alpha(zs, r_a, d_a, h, a, b), 0.0)
     grad = np.einsum("...ij,...ijk->...ik", w_grad, sigma_grad(z, eps))
     aij = np.where(nb, bump(zs / r_a, h), 0.0)
-    cons = np.einsum("...ij,...jk->...ik", aij, v) - aij.sum(axis=-1)[..., None] * v
+    if view is None:
+        cons = np.einsum("...ij,...jk->...ik", aij, v) - aij.sum(axis=-1)[..., None] * v
+    else:
+        cons = np.einsum("...ij,...ijk->...ik", aij, view.rel_v)
     return c1 * grad + c2 * cons
 
 
@@ -218,6 +224,10 @@ class OlfatiSaberController:
     c2_gamma: float = 2.0 * math.sqrt(0.1)
     gamma_saturated: bool = False
     a_max: float = math.inf
+    view: View | None = None  # what each UAV sees of the others (None: everything, exactly)
+
+    def with_view(self, view: View) -> OlfatiSaberController:
+        return replace(self, view=view)
 
     def init(self, p0: Array, v0: Array) -> dict[str, Array]:
         return {}
@@ -225,7 +235,7 @@ class OlfatiSaberController:
     def step(self, state: dict, t: float, p: Array, v: Array
              ) -> tuple[Array, dict, dict[str, Any]]:
         u_a = alpha_control(p, v, d=self.d, r=self.r, eps=self.eps, h=self.h, a=self.a,
-                            b=self.b, c1=self.c1_alpha, c2=self.c2_alpha)
+                            b=self.b, c1=self.c1_alpha, c2=self.c2_alpha, view=self.view)
         if self.gamma:
             u_g = gamma_control(p, v, self.p_o, np.zeros_like(self.p_o), c1=self.c1_gamma,
                                 c2=self.c2_gamma, saturated=self.gamma_saturated)
