@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from uavswarm import metrics as M
+from uavswarm import resilience as R
 from uavswarm.mission import Run, velocities_of
 from uavswarm.registry import Registry
 from uavswarm.stages import stages
@@ -223,6 +224,18 @@ def cruise_chattering(ctx: Context) -> dict[str, Array]:
         hf, ratio = M.hf_power(a[b], ctx.t, start[b], mc.hf_cutoff)
         out["cruise_hf_power"][b], out["cruise_hf_ratio"][b] = hf, ratio
     return out
+
+
+@register_summary
+def resilience(ctx: Context) -> dict[str, Array]:
+    """Lost UAVs and limited sensing (:mod:`uavswarm.resilience`): ``C̄`` of the members before
+    the first loss and at the end, the loss and re-clustering times, and the sensing graph's
+    components over time.  Only for runs with a sensing model or faults (none otherwise)."""
+    sig = ctx.run.result.signals
+    if "uav_status" not in sig and "sensing_components" not in sig:
+        return {}
+    status = sig.get("uav_status", np.zeros(ctx.p.shape[:3], dtype=np.int8))
+    return R.resilience_metrics(ctx.t, ctx.p, status, sig.get("sensing_components"))
 
 
 @register_summary
