@@ -192,3 +192,17 @@ def test_bad_sensing_and_fault_keys(sets, needle):
     with pytest.raises(ConfigError) as e:
         load_scenario(preset="paper-cluster", overrides=sets)
     assert needle in str(e.value) and "\n" not in str(e.value)
+
+
+def test_graph_components_match_scipy_per_graph():
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    from uavswarm.sensing import graph_components
+
+    rng = np.random.default_rng(0)
+    for n in (9, 70):  # closure and sparse paths
+        a, m = rng.random((50, n, n)) < 1.2 / n, rng.random((50, n)) < 0.8
+        ref = [connected_components(csr_matrix((a[k] | a[k].T)[np.ix_(m[k], m[k])]),
+                                    directed=False)[0] if m[k].any() else 0 for k in range(50)]
+        assert graph_components(a, m).tolist() == ref and len(set(ref)) > 2

@@ -450,11 +450,13 @@ def schema(markdown: Annotated[bool, typer.Option(help="print a Markdown table")
 def _register_subcommands() -> None:
     from uavswarm.compare_cli import compare_cmd
     from uavswarm.figures_cli import figures_cmd
+    from uavswarm.robustness_cli import robustness_cmd
     from uavswarm.sweep_cli import sweep_app
 
     app.add_typer(sweep_app, name="sweep")
     app.command("figures")(figures_cmd)
     app.command("compare")(compare_cmd)
+    app.command("robustness")(robustness_cmd)
 
 
 _register_subcommands()

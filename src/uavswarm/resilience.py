@@ -13,10 +13,9 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components
 
 from uavswarm.metrics import _stays_time
+from uavswarm.sensing import graph_components
 
 Array = np.ndarray
 
@@ -43,17 +42,8 @@ def member_c_bar(p: Array, member: Array) -> Array:
 def disk_components(p: Array, member: Array, r: float) -> Array:
     """Connected components of the ``r``-disk graph over the members, ``p (B, T, N, dim)``,
     ``member (B, T, N)`` -> ``(B, T)`` int."""
-    b_n, t_n = p.shape[:2]
-    out = np.zeros((b_n, t_n), dtype=int)
-    for b in range(b_n):
-        diff = p[b][:, :, None, :] - p[b][:, None, :, :]
-        adj = np.sum(diff * diff, axis=-1) <= r * r
-        for k in range(t_n):
-            idx = np.flatnonzero(member[b, k])
-            if idx.size:
-                out[b, k] = connected_components(csr_matrix(adj[k][np.ix_(idx, idx)]),
-                                                 directed=False)[0]
-    return out
+    diff = p[..., :, None, :] - p[..., None, :, :]
+    return graph_components(np.sum(diff * diff, axis=-1) <= r * r, member)
 
 
 def loss_time(t: Array, status: Array, lost: int = 2) -> Array:

@@ -169,19 +169,41 @@ class SensedField:
         return sensed_stats(self.view, p, self.d0)
 
 
+CLOSURE_MAX_N = 64
+"""Up to this many UAVs :func:`graph_components` counts by transitive closure (batched
+matrix products); above, one sparse block-diagonal graph through SciPy."""
+
+
+def graph_components(adj: Array, member: Array | None = None) -> Array:
+    """Connected components of each graph of a batch, ``adj (..., N, N)`` bool (``i ~ j`` if
+    ``adj_ij`` or ``adj_ji``), counted over the nodes with ``member (..., N)`` true (default
+    all): ``(...)`` int.  Small graphs: the reachability ``R`` by repeated squaring, then
+    ``Σ_i 1/|R_i|`` (each component of size ``s`` adds ``s · 1/s``); large ones: SciPy."""
+    shape, n = adj.shape[:-2], adj.shape[-1]
+    a = adj.reshape(-1, n, n)
+    m = np.ones(a.shape[:2], bool) if member is None else member.reshape(-1, n)
+    a = (a | np.swapaxes(a, -1, -2)) & m[:, :, None] & m[:, None, :]
+    if n <= CLOSURE_MAX_N:
+        r = (a | (np.eye(n, dtype=bool) & m[:, :, None])).astype(np.float32)
+        for _ in range(max(1, int(np.ceil(np.log2(max(n - 1, 1)))))):
+            r = np.minimum(r @ r, 1.0)
+        size = r.sum(axis=-1)
+        count = np.where(m, 1.0 / np.maximum(size, 1.0), 0.0).sum(axis=-1)
+        return np.rint(count).astype(int).reshape(shape)
+    k, i, j = np.nonzero(a)
+    size = a.shape[0] * n
+    graph = csr_matrix((np.ones(k.size, np.int8), (k * n + i, k * n + j)), shape=(size, size))
+    labels = connected_components(graph, directed=False)[1].reshape(-1, n)
+    labels = np.sort(np.where(m, labels, -1), axis=-1)
+    distinct = 1 + np.count_nonzero(np.diff(labels, axis=-1), axis=-1)
+    distinct -= (labels[:, 0] == -1)  # the non-member marker is not a component
+    return distinct.reshape(shape)
+
+
 def view_components(seen: Array, member: Array | None = None) -> Array:
     """Connected components of each batch member's sensing graph (``i ~ j`` if either sees the
-    other), counted over the UAVs with ``member`` true (default all), ``(B,)`` int."""
-    b, n, _ = seen.shape
-    member = np.ones((b, n), bool) if member is None else member
-    out = np.zeros(b, dtype=int)
-    for k in range(b):
-        idx = np.flatnonzero(member[k])
-        if idx.size == 0:
-            continue
-        a = seen[k][np.ix_(idx, idx)]
-        out[k] = connected_components(csr_matrix(a | a.T), directed=False)[0]
-    return out
+    other), counted over the UAVs with ``member (B, N)`` true (default all), ``(B,)`` int."""
+    return graph_components(seen, member)
 
 
 def observe(model: SensingModel, buffer: tuple[Array, Array] | None, p: Array, v: Array,
@@ -202,6 +224,19 @@ def with_sensed_field(ctrl: Any, view: View) -> Any:
     return replace(ctrl, field=SensedField(ctrl.field.schedule, view))
 
 
-__all__ = ["SensedField", "SensingModel", "View", "k_nearest", "message_buffer", "observe",
-           "push_messages", "sense", "sensed_repulsion", "sensed_stats", "sensing_draws",
-           "view_components", "with_sensed_field"]
+__all__ = [
+    "SensedField",
+    "SensingModel",
+    "View",
+    "graph_components",
+    "k_nearest",
+    "message_buffer",
+    "observe",
+    "push_messages",
+    "sense",
+    "sensed_repulsion",
+    "sensed_stats",
+    "sensing_draws",
+    "view_components",
+    "with_sensed_field",
+]

@@ -1,0 +1,420 @@
+"""How far the paper's claims survive limited sensing and lost UAVs (``uavswarm robustness``).
+
+Each *axis* degrades one thing, level by level, from exact sensing (the first level of every
+axis is the same ideal run): the sensing range, the relative-position noise, the delay of the
+neighbour data, the message drop rate and the number of UAVs lost halfway through.  At every
+level each *arm* runs as one batch over the same seeds (paired: same start, same streams):
+
+* ``clrco`` / ``exponential``: the cruise stage alone with the CL-RCO and the exponential
+  reaching law (claim 1);
+* ``segmented`` / ``fixed``: the clustering stage alone from a start near ``p_O`` with the
+  segmented and the fixed coefficient (claim 3; the segmented arm is the paper's method of
+  claim 4 and of the comparison row);
+* ``apf``, ``olfati_saber_1``, ``olfati_saber_2``, ``boids``: the classical baselines of
+  ``uavswarm compare`` from the same start (double integrators, their tuned defaults).
+
+Claims and their tests (thresholds of ``docs/results.md``, *ours*): claim 1 holds when the
+CL-RCO/exponential ratio of the tail TV rate has an upper 95 % bound < 0.1 and CL-RCO reaches
+the ``|s|`` band (every seed, both laws) at most 10 % later (upper bound of the paired
+difference against the exponential mean); claim 3 when the segmented/fixed ratio of the final
+``C̄`` has a lower bound > 1 and that of the tail oscillation an upper bound < 1; claim 4 when
+every seed of the paper's method is collision-free, ends inside ``metrics.cluster_radius`` of
+``p_O`` and oscillates less than 0.5 m peak to peak; a method *works* (comparison rows) when
+every seed is collision-free, converged (inside ``5 sqrt(N)``) and in one group (``d_0``-disk
+graph) at the end.  All metrics are over the UAVs that are left (the lost ones are the first
+``m`` indices, random UAVs since the start is random).  The verdict sentences are computed from
+the numbers (:func:`axis_sentence`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from uavswarm import metrics as M
+from uavswarm import resilience as R
+from uavswarm.compare import convergence_radius
+from uavswarm.config import load_scenario
+from uavswarm.figures import paired
+from uavswarm.mission import run_scenario
+
+Array = np.ndarray
+
+TV_RATIO_MAX = 0.1
+REACH_SLOWDOWN_MAX = 0.10
+OSC_PTP_MAX = 0.5
+
+BASELINES = ("apf", "olfati_saber_1", "olfati_saber_2", "boids")
+
+
+@dataclass(frozen=True)
+class Profile:
+    """Sizes of a robustness run."""
+
+    seeds: int = 30
+    n_cruise: int = 8
+    cruise_duration: float = 20.0
+    n_cluster: int = 10
+    cluster_duration: float = 80.0
+    tail_fraction: float = 0.25
+    axes: dict[str, tuple[Any, ...]] = field(default_factory=lambda: {
+        "range": (14.3, 8.0, 5.0, 3.0),
+        "noise": (0.0, 0.1, 0.3, 1.0),
+        "delay": (0, 4, 10, 20),
+        "drop": (0.0, 0.3, 0.6, 0.9),
+        "lost": (0, 1, 3, 5),
+    })
+
+    @classmethod
+    def quick(cls) -> Profile:
+        """A pipeline check (4 seeds, two levels per axis, short runs): not evidence."""
+        return cls(seeds=4, n_cruise=5, cruise_duration=12.0, n_cluster=6, cluster_duration=20.0,
+                   axes={"range": (14.3, 4.0), "noise": (0.0, 0.5), "delay": (0, 10),
+                         "drop": (0.0, 0.8), "lost": (0, 2)})
+
+
+AXIS_LABEL = {"range": ("sensing range", "m"), "noise": ("position noise std", "m"),
+              "delay": ("delay", "periods"), "drop": ("drop rate", ""),
+              "lost": ("UAVs lost", "")}
+
+
+def level_sets(axis: str, level: Any, duration: float) -> list[str]:
+    """The ``--set`` overrides of one level of an axis (loss halfway through the run)."""
+    if axis == "range":
+        return [f"sensing.range={float(level)}"]
+    if axis == "noise":
+        return [f"sensing.noise_std={float(level)}"]
+    if axis == "delay":
+        return [f"sensing.delay_steps={int(level)}"]
+    if axis == "drop":
+        return [f"sensing.drop_prob={float(level)}"]
+    if axis == "lost":
+        if int(level) == 0:
+            return []
+        return [f"faults.lose=[{{t={duration / 2}, agents={list(range(int(level)))}}}]"]
+    raise ValueError(f"unknown axis {axis!r}")
+
+
+def _arm_sets(arm: str) -> tuple[str, list[str]]:
+    if arm in ("clrco", "exponential"):
+        return "paper-cruise", [f"cruise.law='{arm}'"]
+    if arm in ("segmented", "fixed"):
+        return "paper-cluster", [f"field.schedule='{arm}'"]
+    sets = ["stage='baseline'", f"baseline.name='{arm}'"]
+    return "paper-cluster", sets + (["field.schedule='fixed'"] if arm == "apf" else [])
+
+
+ARMS = ("clrco", "exponential", "segmented", "fixed", *BASELINES)
+
+
+def run_arm(prof: Profile, arm: str, axis: str, level: Any) -> dict[str, Array]:
+    """One arm at one level, all seeds in one batch: per-seed metrics over the UAVs left."""
+    preset, sets = _arm_sets(arm)
+    cruise = preset == "paper-cruise"
+    n = prof.n_cruise if cruise else prof.n_cluster
+    dur = prof.cruise_duration if cruise else prof.cluster_duration
+    sets = [*sets, f"n_agents={n}", f"time.duration={dur}", "field.backend='allpairs'",
+            "disturbance.wind_accel=[0.0, 0.0]", "disturbance.wind_drift=[0.0, 0.0]",
+            *level_sets(axis, level, dur)]
+    cfg = load_scenario(preset=preset, overrides=sets)
+    run = run_scenario(cfg, seeds=list(range(prof.seeds)))
+    res = run.result
+    m = int(level) if axis == "lost" else 0
+    left = slice(m, None)
+    t = res.t
+    p = run.plant.positions(res.x)[:, :, left]
+    out: dict[str, Array] = {"collisions": res.events["violation_samples"].astype(float)}
+    if cruise:
+        t0 = dur / 2
+        out["tv_rate"] = M.total_variation_rate(res.signals["a_cmd"][:, :, left], t, t0)
+        out["reach"] = M.reaching_time(res.signals["s"][:, :, left], t, cfg.metrics.s_band)
+        return out
+    member = np.ones(p.shape[:3], dtype=bool)
+    cb = R.member_c_bar(p, member)
+    t_tail = t[-1] * (1 - prof.tail_fraction)
+    out["C_bar"] = cb[:, -1]
+    out["osc"] = np.nanmean(M.position_peak_to_peak(p, t, t_tail), axis=-1)
+    p_o = np.asarray(cfg.field.p_o)
+    out["max_radius"] = np.max(np.linalg.norm(p[:, -1] - p_o, axis=-1), axis=-1)
+    out["groups"] = R.disk_components(p[:, -1:], member[:, -1:], cfg.field.d0)[:, 0]
+    comp = res.signals.get("sensing_components")
+    if comp is None:  # exact sensing: the sensing graph is the d_0-disk graph
+        comp = R.disk_components(p, member, cfg.field.d0)
+    out["connected"] = (comp == 1).mean(axis=-1)
+    out["cluster_radius"] = np.full(prof.seeds, cfg.metrics.cluster_radius)
+    out["converge_radius"] = np.full(prof.seeds, convergence_radius(n))
+    if m:
+        status = res.signals["uav_status"]
+        pall = run.plant.positions(res.x)
+        full = R.member_c_bar(pall, status <= 1)
+        tl = R.loss_time(t, status)
+        out["C_bar_before"] = R.value_before(t, full, tl)
+        out["recluster"] = R.recluster_time(t, full, tl)
+    return out
+
+
+# ------------------------------------------------------------------------------ verdicts
+@dataclass(frozen=True)
+class Verdict:
+    holds: bool
+    why: str  # the numbers behind it (failing part first)
+
+
+def claim1(a: dict[str, Array], b: dict[str, Array]) -> Verdict:
+    """CL-RCO (``a``) vs exponential (``b``)."""
+    tv = paired(b["tv_rate"], a["tv_rate"], "ratio")
+    if not (np.isfinite(a["reach"]).all() and np.isfinite(b["reach"]).all()):
+        k = int(np.sum(~np.isfinite(a["reach"]) | ~np.isfinite(b["reach"])))
+        return Verdict(False, f"|s| never reaches its band in {k} seeds; TV ratio "
+                       f"{_ci(tv)}")
+    slow = paired(b["reach"], a["reach"])
+    limit = REACH_SLOWDOWN_MAX * float(np.mean(b["reach"]))
+    tv_ok = tv["hi"] < TV_RATIO_MAX
+    slow_ok = slow["hi"] <= limit
+    why = f"TV ratio {_ci(tv)}; reaching slowdown {_ci(slow)} s (limit {limit:.3g} s)"
+    if tv_ok and not slow_ok:
+        why = f"reaching slowdown {_ci(slow)} s (limit {limit:.3g} s); TV ratio {_ci(tv)}"
+    return Verdict(tv_ok and slow_ok, why)
+
+
+def claim3(seg: dict[str, Array], fix: dict[str, Array]) -> Verdict:
+    cb = paired(fix["C_bar"], seg["C_bar"], "ratio")
+    osc = paired(fix["osc"], seg["osc"], "ratio")
+    c_ok, o_ok = cb["lo"] > 1.0, osc["hi"] < 1.0
+    parts = [f"C̄ ratio {_ci(cb)}", f"oscillation ratio {_ci(osc)}"]
+    if c_ok and not o_ok:
+        parts.reverse()
+    return Verdict(c_ok and o_ok, "; ".join(parts))
+
+
+def claim4(seg: dict[str, Array]) -> Verdict:
+    n = seg["C_bar"].size
+    col = int(np.sum(seg["collisions"] > 0))
+    out = int(np.sum(~(seg["max_radius"] <= seg["cluster_radius"])))
+    osc = int(np.sum(~(seg["osc"] < OSC_PTP_MAX)))
+    bad = [s for s, k in ((f"{col}/{n} seeds collide", col),
+                          (f"{out}/{n} end outside the cluster radius", out),
+                          (f"{osc}/{n} oscillate ≥ {OSC_PTP_MAX} m", osc)) if k]
+    ok = not bad
+    return Verdict(ok, "; ".join(bad) if bad else
+                   f"{n}/{n} collision-free, clustered, p-p mean {np.mean(seg['osc']):.3g} m")
+
+
+def works(arm: dict[str, Array]) -> Verdict:
+    n = arm["collisions"].size
+    col = int(np.sum(arm["collisions"] > 0))
+    far = int(np.sum(~(arm["max_radius"] <= arm["converge_radius"])))
+    split = int(np.sum(arm["groups"] > 1))
+    bad = [s for s, k in ((f"{col}/{n} collide", col), (f"{far}/{n} not converged", far),
+                          (f"{split}/{n} fragmented", split)) if k]
+    return Verdict(not bad, "; ".join(bad) if bad else
+                   f"{n}/{n} fine, C̄ {np.mean(arm['C_bar']):.3g}")
+
+
+def _ci(r: dict[str, Any]) -> str:
+    return f"{r['mean']:.3g} [{r['lo']:.3g}, {r['hi']:.3g}]"
+
+
+CLAIMS: dict[str, tuple[str, Callable[[dict[str, dict[str, Array]]], Verdict]]] = {
+    "1": ("1. CL-RCO removes residual chattering without slowing reaching",
+          lambda d: claim1(d["clrco"], d["exponential"])),
+    "3": ("3. segmented η: more compact, less oscillating than fixed",
+          lambda d: claim3(d["segmented"], d["fixed"])),
+    "4": ("4. paper method: collision-free stable compact cluster", lambda d: claim4(
+        d["segmented"])),
+    "paper": ("paper method works (compare criteria)", lambda d: works(d["segmented"])),
+    **{b: (f"{b} works (compare criteria)", (lambda name: lambda d: works(d[name]))(b))
+       for b in BASELINES},
+}
+
+
+def fmt_level(axis: str, level: Any) -> str:
+    unit = AXIS_LABEL[axis][1]
+    s = f"{level:g}" if isinstance(level, float) else str(level)
+    return f"{s} {unit}".strip()
+
+
+def axis_sentence(claim: str, axis: str, levels: tuple[Any, ...], verdicts: list[Verdict]
+                  ) -> str:
+    """The verdict of ``claim`` along ``axis``, computed from the per-level verdicts."""
+    name = AXIS_LABEL[axis][0]
+    if not verdicts[0].holds:
+        return f"does not hold even with exact sensing ({verdicts[0].why})"
+    bad = [k for k, v in enumerate(verdicts) if not v.holds]
+    if not bad:
+        return f"holds at every {name} tested (to {fmt_level(axis, levels[-1])})"
+    k = bad[0]
+    s = (f"holds to {fmt_level(axis, levels[k - 1])}, stops holding at "
+         f"{fmt_level(axis, levels[k])} ({verdicts[k].why})")
+    again = [fmt_level(axis, levels[j]) for j in range(k + 1, len(levels)) if verdicts[j].holds]
+    if again:
+        s += f"; holds again at {', '.join(again)}"
+    return s
+
+
+def cell(axis: str, levels: tuple[Any, ...], verdicts: list[Verdict]) -> str:
+    """Short table cell: ``✓ all`` / ``✗ at exact`` / ``✓ ≤ a, ✗ b``."""
+    if not verdicts[0].holds:
+        return "✗ even exact"
+    bad = [k for k, v in enumerate(verdicts) if not v.holds]
+    if not bad:
+        return f"✓ to {fmt_level(axis, levels[-1])}"
+    k = bad[0]
+    return f"✓ to {fmt_level(axis, levels[k - 1])}, ✗ at {fmt_level(axis, levels[k])}"
+
+
+# ------------------------------------------------------------------------------ running
+def run_all(prof: Profile, progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+    """Every arm at every level (the ideal level once, shared by the axes)."""
+    t0 = time.time()
+    data: dict[str, dict[str, dict[str, dict[str, Array]]]] = {}
+    ideal: dict[str, dict[str, Array]] | None = None
+    for axis, levels in prof.axes.items():
+        data[axis] = {}
+        for j, level in enumerate(levels):
+            key = fmt_level(axis, level)
+            if j == 0 and ideal is not None:
+                data[axis][key] = ideal
+                continue
+            data[axis][key] = {arm: run_arm(prof, arm, axis, level) for arm in ARMS}
+            if j == 0:
+                ideal = data[axis][key]
+            if progress is not None:
+                progress(f"{axis} = {key} done ({time.time() - t0:.0f} s)")
+    return {"profile": prof, "data": data, "elapsed_s": round(time.time() - t0, 1)}
+
+
+def report(res: dict[str, Any], command: str) -> str:
+    """The markdown section: the summary table, the sentences and one table per axis."""
+    prof: Profile = res["profile"]
+    data = res["data"]
+    verdicts = {c: {axis: [fn(data[axis][fmt_level(axis, lv)]) for lv in levels]
+                    for axis, levels in prof.axes.items()}
+                for c, (_, fn) in CLAIMS.items()}
+    axes = list(prof.axes)
+    lines = [
+        "## Robustness: limited sensing, delays, lost messages and lost UAVs", "",
+        f"Generated by `{command}` in {res['elapsed_s']} s on the loaded 2-core machine; "
+        f"{prof.seeds} seeds paired across arms and levels. Cruise stage: N = {prof.n_cruise}, "
+        f"{prof.cruise_duration:g} s (tail from {prof.cruise_duration / 2:g} s); clustering "
+        f"stage and baselines: N = {prof.n_cluster}, {prof.cluster_duration:g} s from the "
+        f"paper-cluster start (oscillation over the last {prof.tail_fraction:.0%}); no wind. "
+        "UAVs are lost halfway through each run (removed). Criteria: "
+        "`uavswarm.robustness` (the thresholds of the claims above; a method *works* when "
+        "every seed is collision-free, converged and in one group).", "",
+        "| claim | " + " | ".join(AXIS_LABEL[a][0] for a in axes) + " |",
+        "|---|" + "---|" * len(axes),
+    ]
+    for c, (label, _) in CLAIMS.items():
+        lines.append(f"| {label} | " + " | ".join(
+            cell(a, prof.axes[a], verdicts[c][a]) for a in axes) + " |")
+    lines += ["", "### In words", ""]
+    for c, (label, _) in CLAIMS.items():
+        lines.append(f"- **{label}**: " + "; ".join(
+            f"*{AXIS_LABEL[a][0]}*: {axis_sentence(c, a, prof.axes[a], verdicts[c][a])}"
+            for a in axes) + ".")
+    lines += ["", _compare_sentence(prof, verdicts), ""]
+    for a in axes:
+        lines += _axis_table(a, prof.axes[a], data[a])
+    return "\n".join(lines) + "\n"
+
+
+def _last_holding(axis: str, levels: tuple[Any, ...], vs: list[Verdict]) -> int:
+    """Index of the last level before the first failure (-1 if it fails exactly)."""
+    for k, v in enumerate(vs):
+        if not v.holds:
+            return k - 1
+    return len(levels) - 1
+
+
+def _compare_sentence(prof: Profile, verdicts: dict[str, dict[str, list[Verdict]]]) -> str:
+    """Which methods keep working furthest along each axis."""
+    parts = []
+    methods = ["paper", *BASELINES]
+    for a, levels in prof.axes.items():
+        reach = {m: _last_holding(a, levels, verdicts[m][a]) for m in methods}
+        best = max(reach.values())
+        if best < 0:
+            parts.append(f"along {AXIS_LABEL[a][0]} no method works even with exact sensing")
+            continue
+        top = [m for m in methods if reach[m] == best]
+        parts.append(f"along {AXIS_LABEL[a][0]} {', '.join(top)} keep working furthest "
+                     f"(to {fmt_level(a, levels[best])})")
+    return "Comparison: " + "; ".join(parts) + "."
+
+
+def _m(x: Array, nd: int = 3) -> str:
+    x = np.asarray(x, dtype=float)
+    x = x[np.isfinite(x)]
+    return "–" if x.size == 0 else f"{np.mean(x):.{nd}g}"
+
+
+def _axis_table(axis: str, levels: tuple[Any, ...], data: dict[str, Any]) -> list[str]:
+    label = AXIS_LABEL[axis][0]
+    head = ["claim 1 TV ratio", "claim 1 reach Δ [s]", "claim 3 C̄ ratio", "claim 3 osc ratio",
+            "paper C̄", "paper osc p-p [m]", "paper collisions", "sensing graph connected"]
+    head += [f"{b} fails" for b in BASELINES]
+    if axis == "lost":
+        head += ["C̄ before loss", "re-clustering [s]"]
+    lines = ["", f"### Along {label}", "", f"| {label} | " + " | ".join(head) + " |",
+             "|---|" + "---|" * len(head)]
+    for lv in levels:
+        d = data[fmt_level(axis, lv)]
+        tv = paired(d["exponential"]["tv_rate"], d["clrco"]["tv_rate"], "ratio")
+        rd = paired(d["exponential"]["reach"], d["clrco"]["reach"])
+        cb = paired(d["fixed"]["C_bar"], d["segmented"]["C_bar"], "ratio")
+        osc = paired(d["fixed"]["osc"], d["segmented"]["osc"], "ratio")
+        seg = d["segmented"]
+        row = [_ci(tv), _ci(rd), _ci(cb), _ci(osc), _m(seg["C_bar"]), _m(seg["osc"]),
+               f"{int(np.sum(seg['collisions'] > 0))}/{seg['collisions'].size}",
+               f"{np.mean(seg['connected']):.0%}"]
+        for b in BASELINES:
+            v = works(d[b])
+            row.append("0" if v.holds else v.why)
+        if axis == "lost":
+            if "C_bar_before" in seg:
+                row += [f"{_m(seg['C_bar_before'])} → {_m(seg['C_bar'])}",
+                        _m(seg["recluster"])]
+            else:
+                row += [f"– → {_m(seg['C_bar'])}", "–"]
+        lines.append(f"| {fmt_level(axis, lv)} | " + " | ".join(row) + " |")
+    return lines
+
+
+SECTION_BEGIN = "<!-- robustness:begin (uavswarm robustness --docs) -->"
+SECTION_END = "<!-- robustness:end -->"
+
+
+def write_section(path: Path, text: str) -> None:
+    """Put ``text`` between the robustness markers of ``path`` (appended if it has none)."""
+    old = path.read_text() if path.exists() else ""
+    block = f"{SECTION_BEGIN}\n{text}{SECTION_END}\n"
+    if SECTION_BEGIN in old and SECTION_END in old:
+        a = old.index(SECTION_BEGIN)
+        b = old.index(SECTION_END) + len(SECTION_END) + 1
+        new = old[:a] + block + old[b:]
+    else:
+        new = old.rstrip("\n") + "\n\n" + block
+    path.write_text(new)
+
+
+def summary_rows(res: dict[str, Any]) -> list[dict[str, Any]]:
+    """Per axis, level, arm and metric: mean and 95 % interval (for ``robustness.json``)."""
+    from uavswarm.figures import mean_ci
+
+    rows = []
+    for axis, levels in res["data"].items():
+        for lv, arms in levels.items():
+            for arm, met in arms.items():
+                for k, v in met.items():
+                    r = mean_ci(v)
+                    rows.append({"axis": axis, "level": lv, "arm": arm, "metric": k,
+                                 **{q: (None if not math.isfinite(r[q]) else r[q])
+                                    for q in ("mean", "lo", "hi")}, "n": r["n"]})
+    return rows
