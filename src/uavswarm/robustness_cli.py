@@ -19,6 +19,7 @@ def robustness_cmd(
                                        "level")] = 30,
     quick: Annotated[bool, typer.Option("--quick", help="4 seeds, two levels per axis, short "
                                         "runs: a check of the pipeline, not evidence")] = False,
+    workers: Annotated[int, typer.Option("--workers", min=1, help="worker processes")] = 2,
     docs: Annotated[Path | None, typer.Option("--docs", help="also write the section into "
                                               "DOCS/results.md (between its markers) and "
                                               "DOCS/robustness.md")] = None,
@@ -40,8 +41,9 @@ def robustness_cmd(
     command = "uavswarm robustness " + shlex.join(
         ["--out", str(out)] + (["--quick"] if quick else [])
         + ([f"--seeds={seeds}"] if seeds != 30 and not quick else [])
+        + ([f"--workers={workers}"] if workers != 2 else [])
         + ([f"--docs={docs}"] if docs is not None else []))
-    res = RB.run_all(prof, progress=console.print)
+    res = RB.run_all(prof, progress=console.print, workers=workers)
     text = RB.report(res, command)
     out.mkdir(parents=True, exist_ok=True)
     (out / "robustness.md").write_text(text)

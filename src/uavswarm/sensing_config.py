@@ -58,11 +58,11 @@ class FaultsConfig(_Strict):
         "remove", description="a lost UAV is removed (neither seen nor counted) or stays "
         "where it stopped as a static obstacle")
     lose: list[FaultEvent] = Field(default_factory=list, description="UAVs lost: "
-                                   "[{t = s, agents = [...] | count = n}, ...]")
+                                   "[{t = s, agents = [...] or count = n}, ...]")
     freeze: list[FaultEvent] = Field(default_factory=list, description="UAVs that stop "
                                      "responding (zero command) but stay in the swarm")
     actuator: list[ActuatorEvent] = Field(default_factory=list, description="actuator "
-                                          "changes: [{t, agents | count, gain, saturation}]")
+                                          "changes: [{t, agents or count, gain, saturation}]")
 
     @property
     def any(self) -> bool:
