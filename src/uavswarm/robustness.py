@@ -41,8 +41,8 @@ from uavswarm import metrics as M
 from uavswarm import resilience as R
 from uavswarm.compare import convergence_radius
 from uavswarm.config import load_scenario
-from uavswarm.figures import paired
 from uavswarm.mission import run_scenario
+from uavswarm.stats import mean_ci, paired
 
 Array = np.ndarray
 
@@ -422,8 +422,6 @@ def write_section(path: Path, text: str) -> None:
 
 def summary_rows(res: dict[str, Any]) -> list[dict[str, Any]]:
     """Per axis, level, arm and metric: mean and 95 % interval (for ``robustness.json``)."""
-    from uavswarm.figures import mean_ci
-
     rows = []
     for axis, levels in res["data"].items():
         for lv, arms in levels.items():
