@@ -5,17 +5,18 @@ from __future__ import annotations
 import numpy as np
 
 from uavswarm import robustness as RB
+from uavswarm import robustness_report as RR
 
 V_OK, V_BAD = RB.Verdict(True, "fine"), RB.Verdict(False, "ratio 1.3 [1.1, 1.5]")
 
 
 def test_axis_sentence_and_cell_follow_the_verdicts():
     lv = (14.3, 8.0, 5.0, 3.0)
-    s = RB.axis_sentence("1", "range", lv, [V_OK, V_OK, V_BAD, V_OK])
+    s = RR.axis_sentence("1", "range", lv, [V_OK, V_OK, V_BAD, V_OK])
     assert s.startswith("holds to 8 m, stops holding at 5 m (ratio 1.3") and "again at 3 m" in s
-    assert RB.cell("range", lv, [V_OK, V_OK, V_BAD, V_BAD]) == "✓ to 8 m, ✗ at 5 m"
-    assert RB.axis_sentence("1", "range", lv, [V_OK] * 4).startswith("holds at every")
-    assert RB.cell("drop", (0.0, 0.5), [V_BAD, V_OK]) == "✗ even exact"
+    assert RR.cell("range", lv, [V_OK, V_OK, V_BAD, V_BAD]) == "✓ to 8 m, ✗ at 5 m"
+    assert RR.axis_sentence("1", "range", lv, [V_OK] * 4).startswith("holds at every")
+    assert RR.cell("drop", (0.0, 0.5), [V_BAD, V_OK]) == "✗ even exact"
 
 
 def test_claim_tests_use_their_thresholds():
@@ -45,11 +46,22 @@ def test_tiny_table_end_to_end(tmp_path):
     assert np.all(np.isfinite(lost["C_bar_before"])) and "recluster" in lost
     drop = res["data"]["drop"]["0.7"]["segmented"]["connected"]
     assert drop.mean() < res["data"]["drop"]["0"]["segmented"]["connected"].mean() + 1e-12
-    text = RB.report(res, "uavswarm robustness --test")
+    text = RR.report(res, "uavswarm robustness --test")
     assert text.count("\n| 1. CL-RCO") == 1 and "### Along drop rate" in text
     page = tmp_path / "results.md"
     page.write_text("# Results\n\nkept\n")
-    RB.write_section(page, text)
-    RB.write_section(page, text)
+    RR.write_section(page, text)
+    RR.write_section(page, text)
     body = page.read_text()
-    assert body.startswith("# Results\n\nkept\n") and body.count(RB.SECTION_BEGIN) == 1
+    assert body.startswith("# Results\n\nkept\n") and body.count(RR.SECTION_BEGIN) == 1
+
+
+def test_cli_rejects_a_file_as_out(tmp_path):
+    from typer.testing import CliRunner
+
+    from uavswarm.cli import app
+
+    f = tmp_path / "f"
+    f.write_text("mine")
+    r = CliRunner().invoke(app, ["robustness", "--out", str(f), "--quick"])
+    assert r.exit_code == 2 and "is a file" in r.output and f.read_text() == "mine"

@@ -29,6 +29,7 @@ def robustness_cmd(
     from rich.console import Console
 
     from uavswarm import robustness as RB
+    from uavswarm import robustness_report as RR
 
     console = Console(stderr=True)
     if out.exists() and not out.is_dir():
@@ -44,14 +45,14 @@ def robustness_cmd(
         + ([f"--workers={workers}"] if workers != 2 else [])
         + ([f"--docs={docs}"] if docs is not None else []))
     res = RB.run_all(prof, progress=console.print, workers=workers)
-    text = RB.report(res, command)
+    text = RR.report(res, command)
     out.mkdir(parents=True, exist_ok=True)
     (out / "robustness.md").write_text(text)
     (out / "robustness.json").write_text(json.dumps(
-        {"command": command, "elapsed_s": res["elapsed_s"], "rows": RB.summary_rows(res)},
+        {"command": command, "elapsed_s": res["elapsed_s"], "rows": RR.summary_rows(res)},
         indent=1))
     if docs is not None:
-        RB.write_section(docs / "results.md", text)
+        RR.write_section(docs / "results.md", text)
         (docs / "robustness.md").write_text(
             "# Robustness\n\nThe same section as in `results.md`, from the same run.\n\n"
             + text.split("\n", 1)[1])
