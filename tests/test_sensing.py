@@ -206,3 +206,10 @@ def test_graph_components_match_scipy_per_graph():
         ref = [connected_components(csr_matrix((a[k] | a[k].T)[np.ix_(m[k], m[k])]),
                                     directed=False)[0] if m[k].any() else 0 for k in range(50)]
         assert graph_components(a, m).tolist() == ref and len(set(ref)) > 2
+
+
+def test_view_too_large_fails_at_once():
+    cfg = load_scenario(preset="paper-cluster", overrides=[
+        "n_agents=1000", "initial.side=400.0", "sensing.drop_prob=0.1"])
+    with pytest.raises(ConfigError, match="fewer seeds per batch"):
+        run_scenario(cfg, seeds=list(range(21)))

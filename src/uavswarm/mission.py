@@ -61,6 +61,11 @@ def sensing_streams(seed: int) -> tuple[np.random.Generator, np.random.Generator
     return np.random.default_rng(s), np.random.default_rng(f)
 
 
+VIEW_MAX_PAIRS = 20_000_000
+"""Most ordered pairs ``B·N²`` a run with a sensing view may hold (each view array is
+``B·N²·dim`` floats: 320 MB at this size in 2-D)."""
+
+
 def sensing_of(cfg: Scenario) -> SensingModel | None:
     """The scenario's sensing model, or ``None`` when the controllers see every neighbour
     within ``d_0`` exactly and at once and nothing fails (then no view is built at all)."""
@@ -209,6 +214,11 @@ def run_scenario(cfg: Scenario, seeds: list[int] | None = None, plant: Plant | N
     summary metrics and plots)."""
     seeds = [cfg.seed] if seeds is None else list(seeds)
     entry = stage_of(cfg)
+    sensing = sensing_of(cfg)
+    if sensing is not None and len(seeds) * cfg.n_agents ** 2 > VIEW_MAX_PAIRS:
+        raise ConfigError(f"sensing/faults: the view holds every pair of every seed, "
+                          f"{len(seeds)} x {cfg.n_agents}² > {VIEW_MAX_PAIRS:.0e} pairs; run "
+                          "fewer seeds per batch or fewer UAVs")
     plant = plant_of(cfg, entry) if plant is None else plant
     disturbance = disturbance_of(cfg, plant)
     noisy = disturbance.is_random
@@ -220,10 +230,12 @@ def run_scenario(cfg: Scenario, seeds: list[int] | None = None, plant: Plant | N
     field = pair_field_of(cfg).fixed_for(x0_parts["p"])  # the backend is chosen once per run
     x0 = plant.init(x0_parts)
     b = len(seeds)
-    sensing = sensing_of(cfg)
     extra = [sensing_streams(s) for s in seeds] if sensing is not None else []
     faults = (fault_events(cfg.faults, b, cfg.n_agents, [f for _, f in extra])
               if cfg.faults.any else None)
+    if faults is not None and not hasattr(plant, "actuate"):
+        raise ConfigError(f"faults: plant {plant.name!r} has no actuate(u, gain, limit), so it "
+                          "cannot take faults; drop the [faults] table or add the method")
     common = dict(Tc=cfg.time.Tc, n_steps=cfg.n_steps, rngs=rngs, sensing=sensing,
                   sensing_rngs=[s for s, _ in extra], faults=faults,
                   disturbance=disturbance, min_distance=field.min_distance,

@@ -13,6 +13,9 @@ from uavswarm.robustness import (
     AXIS_LABEL,
     BASELINES,
     CLAIMS,
+    OSC_PTP_MAX,
+    REACH_SLOWDOWN_MAX,
+    TV_RATIO_MAX,
     Profile,
     Verdict,
     _ci,
@@ -69,9 +72,18 @@ def report(res: dict[str, Any], command: str) -> str:
         f"{prof.cruise_duration:g} s (tail from {prof.cruise_duration / 2:g} s); clustering "
         f"stage and baselines: N = {prof.n_cluster}, {prof.cluster_duration:g} s from the "
         f"paper-cluster start (oscillation over the last {prof.tail_fraction:.0%}); no wind. "
-        "UAVs are lost halfway through each run (removed). Criteria: "
-        "`uavswarm.robustness` (the thresholds of the claims above; a method *works* when "
-        "every seed is collision-free, converged and in one group).", "",
+        "UAVs are lost halfway through each run (removed); every metric is over the UAVs "
+        "left. Criteria (ours, `uavswarm.robustness`; simpler than the claims' tests above, "
+        "which need regime maps and detrended windows): claim 1 holds when the "
+        f"CL-RCO/exponential TV-rate ratio has an upper 95 % bound < {TV_RATIO_MAX:g} and "
+        f"CL-RCO reaches the |s| band at most {REACH_SLOWDOWN_MAX:.0%} later (upper bound of "
+        "the paired difference); claim 3 when the segmented/fixed ratio of the final C̄ has a "
+        "lower bound > 1 and that of the tail peak-to-peak oscillation an upper bound < 1; "
+        "claim 4 when every seed of the paper's method is collision-free, inside "
+        f"`metrics.cluster_radius` and oscillates < {OSC_PTP_MAX:g} m peak to peak in the tail; "
+        "a method *works* (the comparison rows, `uavswarm compare`'s failure reasons) when "
+        "every seed is collision-free, converged (within 5 √N m of p_O) and in one group "
+        "(d_0-disk graph) at the end.", "",
         "| claim | " + " | ".join(AXIS_LABEL[a][0] for a in axes) + " |",
         "|---|" + "---|" * len(axes),
     ]
