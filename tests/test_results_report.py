@@ -30,9 +30,12 @@ def _flip_ratio(r: dict) -> None:
 
 
 def test_docs_page_is_the_rendering_of_its_summary(summary: dict) -> None:
-    """docs/results.md is exactly what the template makes of the committed summary.json."""
+    """docs/results.md is exactly what the template makes of the committed summary.json (plus
+    the marked sections other commands own, e.g. ``uavswarm robustness --docs``)."""
+    from uavswarm.doc_sections import compose, sections
+
     text = (ROOT / "docs" / "results.md").read_text()
-    assert text == render_results(summary, img_prefix="img/results/")
+    assert text == compose(render_results(summary, img_prefix="img/results/"), sections(text))
 
 
 def test_parameters_in_prose_come_from_the_config(summary: dict) -> None:

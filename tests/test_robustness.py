@@ -53,7 +53,11 @@ def test_tiny_table_end_to_end(tmp_path):
     RR.write_section(page, text)
     RR.write_section(page, text)
     body = page.read_text()
-    assert body.startswith("# Results\n\nkept\n") and body.count(RR.SECTION_BEGIN) == 1
+    assert body.startswith("# Results\n\nkept\n") and body.count("<!-- robustness:begin") == 1
+    assert body.endswith("<!-- robustness:end -->\n")
+    from uavswarm.doc_sections import compose, sections
+
+    assert compose("# Results\n\nkept\n", sections(body)) == body  # what figures --docs keeps
 
 
 def test_cli_rejects_a_file_as_out(tmp_path):

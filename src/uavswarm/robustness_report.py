@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from uavswarm import doc_sections
 from uavswarm.robustness import (
     AXIS_LABEL,
     BASELINES,
@@ -163,21 +164,12 @@ def _axis_table(axis: str, levels: tuple[Any, ...], data: dict[str, Any]) -> lis
     return lines
 
 
-SECTION_BEGIN = "<!-- robustness:begin (uavswarm robustness --docs) -->"
-SECTION_END = "<!-- robustness:end -->"
+SECTION = "robustness"
 
 
 def write_section(path: Path, text: str) -> None:
-    """Put ``text`` between the robustness markers of ``path`` (appended if it has none)."""
-    old = path.read_text() if path.exists() else ""
-    block = f"{SECTION_BEGIN}\n{text}{SECTION_END}\n"
-    if SECTION_BEGIN in old and SECTION_END in old:
-        a = old.index(SECTION_BEGIN)
-        b = old.index(SECTION_END) + len(SECTION_END) + 1
-        new = old[:a] + block + old[b:]
-    else:
-        new = old.rstrip("\n") + "\n\n" + block
-    path.write_text(new)
+    """Put ``text`` into ``path`` as its robustness section (:mod:`uavswarm.doc_sections`)."""
+    doc_sections.write_section(path, SECTION, text)
 
 
 def summary_rows(res: dict[str, Any]) -> list[dict[str, Any]]:

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from uavswarm import doc_sections
 from uavswarm.config import load_scenario
 from uavswarm.results import claim1, claim2, claim3, claim4
 from uavswarm.results import plots as P
@@ -227,5 +228,7 @@ def write_docs(figs_dir: str | Path, docs_dir: str | Path = "docs") -> Path:
         shutil.copy2(figs_dir / name, img / name)
     shutil.copy2(figs_dir / "summary.json", img / "summary.json")
     path = docs_dir / "results.md"
-    path.write_text(render_results(summary, img_prefix="img/results/"))
+    kept = doc_sections.sections(path.read_text()) if path.exists() else []
+    path.write_text(doc_sections.compose(render_results(summary, img_prefix="img/results/"),
+                                         kept))  # sections other commands own are kept
     return path
