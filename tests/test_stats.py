@@ -22,7 +22,7 @@ def test_mean_ci_is_student_t() -> None:
 
 def test_cli_metrics_interval_uses_student_t() -> None:
     """Defect: `uavswarm run` wrote mean ± 1.96 s/√n (0.46× too narrow at 3 seeds)."""
-    from uavswarm.cli import _aggregate
+    from uavswarm.summary import aggregate as _aggregate  # what `uavswarm run` calls
 
     rows = [{"seed": float(i), "m": v} for i, v in enumerate([1.0, 2.0, 4.0])]
     agg = _aggregate(rows)

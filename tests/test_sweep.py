@@ -202,10 +202,29 @@ def test_local_cluster_sweep_cli(tmp_path: Path) -> None:
     assert not df["worker"].str.endswith(f":{os.getpid()}").any()  # ran in worker processes
     assert df["metric.final_C_bar"].notna().all()
     assert set(df["param.field.schedule"]) == {"segmented", "fixed"}
+    # temporaries of a killed sweep are removed by the next run in the same directory
+    (out / "trajectories").mkdir()
+    stale = [out / "results" / ".part-1-ab.parquet.tmp", out / "trajectories" / ".c.ab.nc.tmp"]
+    for p in stale:
+        p.write_bytes(b"partial")
     # rerun: nothing to do, nothing duplicated
     r = runner.invoke(sweep_app, ["run", str(f), "--out", str(out), "--no-progress"])
     assert r.exit_code == 0 and "0 ran" in r.output and "12 already finished" in r.output
     check_exactly_once(out, s)
+    assert not any(p.exists() for p in stale)
+    # another sweep may not take over this directory: refused, the manifest untouched
+    before = (out / "sweep.json").read_bytes()
+    other = write(tmp_path, TINY.replace('name = "tiny"', 'name = "other"'), "other.toml")
+    r = runner.invoke(sweep_app, [str(other), "--out", str(out), "--no-progress"])
+    assert r.exit_code == 2 and "holds the results of sweep 'tiny'" in r.output, r.output
+    assert (out / "sweep.json").read_bytes() == before
+    # nor a directory of the user's files (unless --force, and then beside them)
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("mine")
+    r = runner.invoke(sweep_app, [str(f), "--out", str(mine), "--no-progress"])
+    assert r.exit_code == 2 and "holds files that no sweep wrote ('notes.txt')" in r.output
+    assert [p.name for p in mine.iterdir()] == ["notes.txt"]
     r = runner.invoke(sweep_app, ["status", str(out)])
     assert r.exit_code == 0 and "12/12 done, 0 failed, 0 pending" in r.output
     r = runner.invoke(sweep_app, ["table", str(out), "--metric", "final_C_bar",
@@ -219,6 +238,11 @@ def test_local_cluster_sweep_cli(tmp_path: Path) -> None:
     assert (t["mean"] < t["ci95_hi"]).all()
     r = runner.invoke(sweep_app, ["table", str(out), "--group-by", "nope"])
     assert r.exit_code == 2 and "not an axis of this sweep" in r.output
+
+
+def test_local_dashboard_on_loopback_only() -> None:
+    kw = sw._local_cluster_kwargs(1)
+    assert kw["dashboard_address"].startswith("127.0.0.1:") and kw["host"] == "127.0.0.1"
 
 
 def test_worker_env_pinned() -> None:
@@ -261,6 +285,9 @@ def test_failing_case_recorded(tmp_path: Path) -> None:
     r = runner.invoke(sweep_app, ["status", str(out)])
     assert r.exit_code == 0
     assert "3/6 done, 3 failed, 0 pending" in r.output
+    # the command says so and exits 1 (nothing to run: no cluster is started)
+    r2 = runner.invoke(sweep_app, [str(f), "--out", str(out), "--no-progress"])
+    assert r2.exit_code == 1 and "error: 3 of 6 cases failed" in r2.output, r2.output
     assert "cannot place 5 UAVs" in r.output
     r = runner.invoke(sweep_app, ["table", str(out), "--metric", "final_C"])
     assert r.exit_code == 0 and "3 failed" in r.output

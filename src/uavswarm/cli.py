@@ -1,17 +1,15 @@
 """The ``uavswarm`` command (typer + rich).
 
 Bad input (config, flags, files) prints one line naming the field, the value and what is
-allowed, and exits with code 2; nothing is written to ``--out`` unless the run finishes, and then
-every file appears by rename, never half-written.
+allowed, and exits with code 2 (:mod:`uavswarm.errors`: every command of :data:`app` goes
+through that one handler); ``--out`` follows the rule of :mod:`uavswarm.outdir`: nothing is
+written unless the run finishes, every file appears by rename, and no file that uavswarm did not
+write is ever replaced or deleted.
 """
 
 from __future__ import annotations
 
 import json
-import os
-import shutil
-import sys
-import tempfile
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -22,20 +20,33 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
+from uavswarm import __version__
 from uavswarm.config import PRESETS, ConfigError, Scenario, load_scenario, schema_rows
-from uavswarm.stats import mean_ci
+from uavswarm.errors import (
+    EXIT_FAILED,
+    EXIT_STRICT,
+    App,
+    check_terminated,
+    err_console,
+    escape,
+    fail,
+    plain,
+    warn,
+)
+from uavswarm.errors import run_app as _run_app
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
-                  help="Simulate UAV swarms that cruise to a target and cluster there "
-                       "(Li et al., Drones 2025).")
+app = App(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+          help="Simulate UAV swarms that cruise to a target and cluster there "
+               "(Li et al., Drones 2025).")
 console = Console()
-err_console = Console(stderr=True)
+
+__all__ = ["app", "err_console", "fail", "main"]
 
 
-def fail(msg: str, code: int = 2) -> None:
-    """Print one error line and exit (2 = bad input)."""
-    err_console.print(f"[bold red]error:[/] {msg}", highlight=False, soft_wrap=True)
-    raise typer.Exit(code)
+def _version(value: bool) -> None:
+    if value:
+        print(f"uavswarm {__version__}")
+        raise typer.Exit()
 
 
 PLUGIN_HELP = ("import MODULE first (it registers reaching laws, plants, baselines, metrics, "
@@ -53,56 +64,24 @@ def load_cli_plugins(modules: list[str] | None) -> list[str]:
     return []
 
 
-def prepare_out(out: Path) -> Path:
-    """Check ``--out`` is (or can be made) a writable directory, before any work is done."""
-    if out.exists() and not out.is_dir():
-        fail(f"--out {str(out)!r} is an existing file; give a directory")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        fd, probe = tempfile.mkstemp(prefix=".write-test.", dir=out)
-        os.close(fd)
-        os.unlink(probe)
-    except OSError as e:
-        fail(f"--out {str(out)!r} is not writable ({e.strerror}); choose a writable directory")
-    return out
+@app.callback()
+def _root(version: Annotated[bool, typer.Option(
+        "--version", callback=_version, is_eager=True, help="print the version and exit")]
+        = False) -> None:
+    """Simulate UAV swarms that cruise to a target and cluster there (Li et al., Drones 2025)."""
 
 
-def publish(staging: Path, out: Path) -> list[Path]:
-    """Move every file of ``staging`` into ``out`` by rename, then remove ``staging``."""
-    moved = []
-    for item in sorted(staging.iterdir()):
-        target = out / item.name
-        if target.is_dir() and not target.is_symlink():
-            shutil.rmtree(target)
-        os.replace(item, target)
-        moved.append(target)
-    staging.rmdir()
-    return moved
-
-
-def _aggregate(per_seed: list[dict[str, float]]) -> dict[str, Any]:
-    keys = [k for k in per_seed[0] if k != "seed"]
-    mean, ci = {}, {}
-    for k in keys:
-        vals = np.array([r[k] for r in per_seed], dtype=float)
-        vals = vals[np.isfinite(vals)]
-        if vals.size == 0:
-            mean[k], ci[k] = None, None
-            continue
-        r = mean_ci(vals)  # Student-t interval (uavswarm.stats)
-        mean[k] = r["mean"]
-        ci[k] = [r["lo"], r["hi"]]
-    return {"mean": mean, "ci95": ci, "n_seeds": len(per_seed)}
-
-
-def _json_safe(obj: Any) -> Any:
-    if isinstance(obj, float) and not np.isfinite(obj):
+def _collision_line(per_seed: list[dict[str, Any]], d_s: float) -> str | None:
+    """``None`` when no UAVs came closer than ``d_s``; else one line saying how often."""
+    hit = [r for r in per_seed if (r.get("collision_samples") or 0) > 0]
+    if not hit:
         return None
-    if isinstance(obj, dict):
-        return {k: _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, list):
-        return [_json_safe(v) for v in obj]
-    return obj
+    first = min(r["first_collision_time"] for r in hit)
+    worst = min(r["min_distance"] for r in hit)
+    seeds = "" if len(per_seed) == 1 else f" in {len(hit)} of {len(per_seed)} seeds"
+    return (f"collisions{seeds}: UAVs came closer than d_s = {d_s:g} m in "
+            f"{sum(int(r['collision_samples']) for r in hit)} control samples (first at "
+            f"t = {first:g} s, closest {worst:.3g} m); see metrics.json collision_samples")
 
 
 @app.command()
@@ -112,13 +91,19 @@ def run(
     = None,
     set_: Annotated[list[str] | None, typer.Option("--set", help="override: key=value "
                                                    "(TOML value), repeatable")] = None,
-    out: Annotated[Path, typer.Option(help="results directory")] = Path("out"),
-    seeds: Annotated[int, typer.Option(min=1, help="run this many seeds (seed, seed+1, ...) "
-                                       "as one batch")] = 1,
+    out: Annotated[str, typer.Option(help="results directory: new, empty, or written by an "
+                                     "earlier run (docs/cli.md, 'The --out rule')")] = "out",
+    seeds: Annotated[int, typer.Option(min=1, max=1_000_000, help="run this many seeds (seed, "
+                                       "seed+1, ...) as one batch")] = 1,
     trajectory: Annotated[bool | None, typer.Option(help="write trajectory (default: on for "
                                                     "up to 16 seeds)")] = None,
     plots: Annotated[bool | None, typer.Option(help="write plots (default: output.plots)")]
     = None,
+    force: Annotated[bool, typer.Option(help="write into a directory holding other files "
+                                        "(beside them; they are never replaced)")] = False,
+    strict: Annotated[bool, typer.Option(help="exit with code 3 if UAVs collided (closer "
+                                         "than field.d_s); the results are still written")]
+    = False,
     quiet: Annotated[bool, typer.Option(help="no progress bar")] = False,
     plugin: Annotated[list[str] | None, typer.Option(
         "--plugin", help=PLUGIN_HELP)] = None,
@@ -127,22 +112,23 @@ def run(
 ) -> None:
     """Run a scenario; write trajectory, metrics.json, config.toml and plots into --out."""
     from uavswarm.engine import SimulationError
-    from uavswarm.io import full_record, to_dataset, write_dataset
     from uavswarm.mission import run_scenario
-    from uavswarm.summary import summarize
+    from uavswarm.outdir import check_out_text, claim
 
     if file is None and preset is None:
         fail("give a scenario FILE or --preset NAME (see `uavswarm presets`)")
     load_cli_plugins(plugin)
-    try:
-        cfg = load_scenario(file, preset, set_ or [], plugins=plugin or [])
-    except ConfigError as e:
-        fail(str(e))
-    out = prepare_out(out)
+    out_path = check_out_text(out)
+    cfg = load_scenario(file, preset, set_ or [], plugins=plugin or [])
     seed_list = [cfg.seed + i for i in range(seeds)]
     want_traj = trajectory if trajectory is not None else len(seed_list) <= 16
     stream = want_traj and cfg.streams(len(seed_list))
-    staging = Path(tempfile.mkdtemp(prefix=".partial-run.", dir=out))
+    too_big = cfg.resource_error(len(seed_list), stream)
+    if too_big is not None:
+        raise ConfigError(f"{too_big} (with {len(seed_list)} seeds)")
+    target = claim(out_path, force=force)
+    staging = target.staging
+    assert staging is not None
     total = cfg.n_steps + 1
     every = max(1, total // 200)
     try:
@@ -150,59 +136,39 @@ def run(
                       TextColumn("{task.percentage:>5.1f}%"), TimeElapsedColumn(),
                       TextColumn("eta"), TimeRemainingColumn(), console=err_console,
                       disable=quiet, transient=False) as bar:
-            task = bar.add_task(f"{cfg.name} ({cfg.stage}, N={cfg.n_agents}, "
-                                f"{len(seed_list)} seed{'s' * (len(seed_list) > 1)})",
+            task = bar.add_task(escape(f"{cfg.name} ({cfg.stage}, N={cfg.n_agents}, "
+                                       f"{len(seed_list)} seed{'s' * (len(seed_list) > 1)})"),
                                 total=total)
 
             def progress(k: int) -> None:
+                check_terminated()
                 if k % every == 0 or k == total - 1:
                     bar.update(task, completed=k + 1)
 
-            result = run_scenario(cfg, seed_list, progress=progress,
-                                  stream_to=staging / ".record.zarr" if stream else None)
+            # a diverging loop is caught by the engine (non-finite state), not by warnings
+            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+                result = run_scenario(cfg, seed_list, progress=progress,
+                                      stream_to=staging / ".record.zarr" if stream else None)
+        body, per_seed = _write_results(cfg, result, seed_list, staging, want_traj, stream,
+                                        plots if plots is not None else cfg.output.plots,
+                                        report, out_path)
+        check_terminated()
+        written = target.publish()
     except SimulationError as e:
-        shutil.rmtree(staging, ignore_errors=True)
-        fail(f"simulation stopped: {e}; nothing was written", code=1)
-    except ConfigError as e:
-        shutil.rmtree(staging, ignore_errors=True)
-        fail(str(e))
+        target.abandon()
+        fail(f"simulation stopped: {e}; nothing was written", code=EXIT_FAILED)
     except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
-    try:
-        per_seed = summarize(result)
-        head = {"scenario": cfg.name, "stage": cfg.stage, "plant": result.plant.name,
-                "backend": result.backend}
-        if len(seed_list) == 1:
-            body: dict[str, Any] = {**head, **per_seed[0]}
-        else:
-            body = {**head, "seeds": seed_list,
-                    **_aggregate(per_seed), "per_seed": per_seed}
-        (staging / "metrics.json").write_text(json.dumps(_json_safe(body), indent=2) + "\n")
-        (staging / "config.toml").write_text(tomli_w.dumps(_toml_safe(cfg)))
-        want_plots = plots if plots is not None else cfg.output.plots
-        # the in-memory record (every sample, or every keep_every-th one when streamed)
-        ds = (to_dataset(result) if want_plots or report or (want_traj and not stream)
-              else None)
-        if want_traj:
-            if stream:
-                write_dataset(to_dataset(full_record(result)), staging, "zarr")
-                shutil.rmtree(staging / ".record.zarr")
-            else:
-                write_dataset(ds, staging, cfg.output.format)
-        if want_plots:
-            from uavswarm.viz.plots import save_run_plots
-
-            save_run_plots(ds, staging)
-        if report:
-            _write_run_report(ds, staging, out)
-        written = publish(staging, out)
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
+        target.abandon()
         raise
     _print_metrics(body if len(seed_list) == 1 else body["mean"], title=f"{cfg.name} metrics"
                    + ("" if len(seed_list) == 1 else f" (mean of {len(seed_list)} seeds)"))
-    console.print(f"wrote {', '.join(p.name for p in written)} to {out}/", highlight=False)
+    console.print(f"wrote {', '.join(p.name for p in written)} to {out_path}/", markup=False,
+                  highlight=False)
+    collided = _collision_line(per_seed, cfg.field.d_s)
+    if collided is not None:
+        warn(collided)
+        if strict:
+            raise typer.Exit(EXIT_STRICT)
 
 
 def _write_run_report(ds: Any, staging: Path, out: Path) -> None:
@@ -267,7 +233,7 @@ def animate(
     with Progress(TextColumn("[bold]{task.description}"), BarColumn(), TextColumn(
             "{task.completed}/{task.total}"), TimeElapsedColumn(), console=err_console,
             disable=quiet) as bar:
-        task = bar.add_task(f"animate {view.cfg['name']} (N={view.n})", total=None)
+        task = bar.add_task(escape(f"animate {view.cfg['name']} (N={view.n})"), total=None)
 
         def progress(k: int, total: int) -> None:
             bar.update(task, completed=k, total=total)
@@ -277,7 +243,7 @@ def animate(
                                 gif=gif, progress=progress)
     console.print(f"wrote {target}: {info.frames} frames, {info.seconds:.2f} s at {fps} fps, "
                   f"simulated {info.simulated[0]:g}-{info.simulated[1]:g} s"
-                  + (" (density view)" if info.density else ""), highlight=False)
+                  + (" (density view)" if info.density else ""), markup=False, highlight=False)
 
 
 @app.command("report")
@@ -307,35 +273,79 @@ def report_cmd(
     with staged(target) as tmp:
         tmp.write_text(html, encoding="utf-8")
     console.print(f"wrote {target} ({kind} report, {len(html.encode()) / 1e6:.1f} MB)",
-                  highlight=False)
+                  markup=False, highlight=False)
 
 
-def _toml_safe(cfg: Scenario) -> dict[str, Any]:
+def _write_results(cfg: Scenario, result: Any, seed_list: list[int], staging: Path,
+                   want_traj: bool, stream: bool, want_plots: bool, report: bool = False,
+                   out: Path | None = None
+                   ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """Write metrics.json, config.toml, the trajectory, the plots and (``report``)
+    report.html into ``staging``."""
+    import shutil
+
+    from uavswarm.io import full_record, to_dataset, write_dataset
+    from uavswarm.summary import aggregate, encode_metrics, summarize
+
+    per_seed = summarize(result)
+    head = {"scenario": cfg.name, "stage": cfg.stage, "plant": result.plant.name,
+            "backend": result.backend}
+    if len(seed_list) == 1:
+        body: dict[str, Any] = {**head, **per_seed[0]}
+    else:
+        body = {**head, "seeds": seed_list, **aggregate(per_seed), "per_seed": per_seed}
+    (staging / "metrics.json").write_text(json.dumps(encode_metrics(body), indent=2) + "\n")
+    (staging / "config.toml").write_text(tomli_w.dumps(rerun_config(cfg)))
+    # the in-memory record (every sample, or every keep_every-th one when streamed)
+    ds = to_dataset(result) if want_plots or report or (want_traj and not stream) else None
+    if want_traj:
+        if stream:
+            write_dataset(to_dataset(full_record(result)), staging, "zarr")
+            shutil.rmtree(staging / ".record.zarr")
+        else:
+            write_dataset(ds, staging, cfg.output.format)
+    if want_plots:
+        from uavswarm.viz.plots import save_run_plots
+
+        save_run_plots(ds, staging)
+    if report:
+        _write_run_report(ds, staging, out if out is not None else staging)
+    return body, per_seed
+
+
+def rerun_config(cfg: Scenario) -> dict[str, Any]:
+    """``cfg`` as a TOML table that reruns it exactly: ``inf`` and ``nan`` as TOML writes them,
+    keys that are ``None`` (defaults) left out, and the law and baseline parameters resolved
+    (every value written, not only the overridden ones)."""
+    from uavswarm.control.baselines import baselines
+
     def clean(v: Any) -> Any:
         if isinstance(v, dict):
             return {k: clean(x) for k, x in v.items() if x is not None}
         if isinstance(v, list | tuple):
             return [clean(x) for x in v]
-        if isinstance(v, float) and not np.isfinite(v):
-            return 1e308 if v > 0 else -1e308
         return v
 
-    return clean(cfg.model_dump(mode="json"))
+    data = cfg.model_dump()
+    data["cruise"]["law_params"] = cfg.cruise.law_kwargs()
+    data["baseline"]["params"] = baselines[cfg.baseline.name].params(
+        **cfg.baseline.params).model_dump()
+    return clean(data)
 
 
 def _print_metrics(m: dict[str, Any], title: str) -> None:
-    table = Table(title=title, show_header=True)
+    table = Table(title=plain(title), show_header=True)
     table.add_column("metric")
     table.add_column("value", justify="right")
     for k, v in m.items():
         if k in ("scenario", "stage", "plant", "backend"):
             continue
         if isinstance(v, float):
-            table.add_row(k, f"{v:.6g}")
+            table.add_row(plain(k), f"{v:.6g}")
         elif v is None:
-            table.add_row(k, "—")
+            table.add_row(plain(k), "—")
         elif isinstance(v, int | str):
-            table.add_row(k, str(v))
+            table.add_row(plain(k), plain(v))
     console.print(table)
 
 
@@ -347,8 +357,24 @@ def presets() -> None:
     table.add_column("stage")
     table.add_column("description")
     for name, data in PRESETS.items():
-        table.add_row(name, data.get("stage", "mission"), data.get("description", ""))
+        table.add_row(plain(name), plain(data.get("stage", "mission")),
+                      plain(data.get("description", "")))
     console.print(table)
+
+
+def _trajectory_config(ds: Any, file: Path) -> dict[str, Any]:
+    """The scenario stored in a trajectory's ``config`` attribute (one-line error if absent or
+    not the JSON of a scenario)."""
+    if "config" not in ds.attrs:
+        fail(f"{file}: not a uavswarm trajectory (no config attribute)")
+    try:
+        cfg = json.loads(ds.attrs["config"])
+        _ = (cfg["name"], cfg["stage"], cfg["n_agents"], cfg["field"]["schedule"],
+             cfg["field"]["rule"], cfg["cruise"]["law"])
+    except (TypeError, ValueError, KeyError):
+        fail(f"{file}: not a uavswarm trajectory (its config attribute is not a scenario's "
+             "JSON)")
+    return cfg
 
 
 @app.command()
@@ -356,18 +382,17 @@ def show(file: Annotated[Path, typer.Argument(help="trajectory (.nc/.zarr) or re
          ) -> None:
     """Summarise a results file."""
     from uavswarm.io import open_trajectory
+    from uavswarm.outdir import results_state
 
     try:
         ds = open_trajectory(file)
     except FileNotFoundError as e:
         fail(str(e))
-    except (OSError, ValueError) as e:
-        fail(f"{file}: not a uavswarm trajectory ({e})")
-    if "config" not in ds.attrs:
-        fail(f"{file}: not a uavswarm trajectory (no config attribute)")
-    cfg = json.loads(ds.attrs["config"])
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        fail(f"{file}: not a uavswarm trajectory ({type(e).__name__}: {e})")
+    cfg = _trajectory_config(ds, file)
     t = ds["time"].values
-    table = Table(title=f"{file}", show_header=False)
+    table = Table(title=plain(file), show_header=False)
     rows = [
         ("scenario", cfg["name"]), ("stage", cfg["stage"]), ("N", str(cfg["n_agents"])),
         ("seeds", ds.attrs.get("seeds", "")), ("time", f"{t[0]:g} .. {t[-1]:g} s, "
@@ -376,18 +401,29 @@ def show(file: Annotated[Path, typer.Argument(help="trajectory (.nc/.zarr) or re
         ("schedule", f"{cfg['field']['schedule']} (rule {cfg['field']['rule']})"),
         ("reaching law", cfg["cruise"]["law"]),
         ("stage switch", ds.attrs.get("switch_time", "")),
-        ("variables", ", ".join(ds.data_vars)),
+        ("variables", ", ".join(map(str, ds.data_vars))),
         ("version / git", f"{ds.attrs.get('uavswarm_version')} / "
                           f"{ds.attrs.get('git_revision')}"),
         ("created", ds.attrs.get("created", "")),
     ]
     for k, v in rows:
-        table.add_row(k, str(v))
+        table.add_row(plain(k), plain(v))
     console.print(table)
-    mfile = (file if file.is_dir() else file.parent) / "metrics.json"
-    if mfile.exists():
-        m = json.loads(mfile.read_text())
-        _print_metrics(m if "mean" not in m else m["mean"], title="metrics.json")
+    folder = file if file.is_dir() and not file.name.endswith(".zarr") else file.parent
+    state = results_state(folder)
+    if state == "incomplete":
+        warn(f"{folder}: the results there are incomplete (a run was stopped while "
+             "publishing them); run it again")
+        return
+    mfile = folder / "metrics.json"
+    if mfile.is_file():
+        try:
+            m = json.loads(mfile.read_text())
+        except (OSError, ValueError) as e:
+            fail(f"{mfile}: unreadable ({type(e).__name__}: {e})")
+        if isinstance(m, dict):
+            _print_metrics(m if not isinstance(m.get("mean"), dict) else m["mean"],
+                           title="metrics.json")
 
 
 @app.command("table")
@@ -400,24 +436,20 @@ def table_cmd(
     n: Annotated[int, typer.Option(help="number of segments")] = 7,
 ) -> None:
     """Print the segment table (our Table 2) of a coefficient schedule."""
-    from uavswarm.config import FieldConfig
+    from pydantic import ValidationError
+
+    from uavswarm.config import FieldConfig, format_validation_error
     from uavswarm.fields import make_schedule
 
     try:
         fc = FieldConfig(schedule=schedule, rule=rule, eta0=eta0, d_s=d_s, d0=d0, n_segments=n)
-    except Exception as e:  # pydantic ValidationError
-        from pydantic import ValidationError
-
-        if isinstance(e, ValidationError):
-            from uavswarm.config import format_validation_error
-
-            fail(format_validation_error(e, "table"))
-        raise
+    except ValidationError as e:
+        fail(format_validation_error(e, "table"))
     sch = make_schedule(fc.schedule, eta0=fc.eta0, d_s=fc.d_s, d0=fc.d0, n=fc.n_segments,
                         rule=fc.rule)
     default = PRESETS["paper-mission"]
     used = Scenario(**default).field
-    tab = Table(title=f"repulsion coefficient: {sch.name} ({sch.description})")
+    tab = Table(title=plain(f"repulsion coefficient: {sch.name} ({sch.description})"))
     for col in ("k", "d range [m]", "η at start", "η at end"):
         tab.add_column(col, justify="right")
     for k, (lo, hi, e_lo, e_hi) in enumerate(sch.table()):
@@ -426,24 +458,28 @@ def table_cmd(
     console.print(tab)
     same = (used.schedule, used.rule) == (schedule, rule)
     console.print(f"the presets use schedule {used.schedule!r}, rule {used.rule}"
-                  + (" (this table)" if same else ""), highlight=False)
+                  + (" (this table)" if same else ""), highlight=False, markup=False)
+
+
+def schema_markdown() -> str:
+    """The Markdown table of every scenario key (the one in docs/cli.md)."""
+    lines = ["| key | default | meaning [unit] |", "|---|---|---|"]
+    lines += [f"| `{k}` | `{d}` | {desc.replace('|', '&#124;')} |" for k, d, desc in schema_rows()]
+    return "\n".join(lines)
 
 
 @app.command()
 def schema(markdown: Annotated[bool, typer.Option(help="print a Markdown table")] = False
            ) -> None:
     """List every scenario key with its default, unit and meaning."""
-    rows = schema_rows()
     if markdown:
-        print("| key | default | meaning [unit] |\n|---|---|---|")
-        for k, d, desc in rows:
-            print(f"| `{k}` | `{d}` | {desc} |")
+        print(schema_markdown())
         return
     tab = Table(title="scenario keys")
     for col in ("key", "default", "meaning [unit]"):
         tab.add_column(col)
-    for r in rows:
-        tab.add_row(*r)
+    for r in schema_rows():
+        tab.add_row(*map(plain, r))
     console.print(tab)
 
 
@@ -464,11 +500,7 @@ _register_subcommands()
 
 def main() -> None:
     """Console entry point."""
-    try:
-        app()
-    except KeyboardInterrupt:
-        err_console.print("interrupted; nothing half-written was left in --out")
-        sys.exit(130)
+    _run_app(app)
 
 
 if __name__ == "__main__":

@@ -4,7 +4,8 @@
 
 ``compare_cmd`` is a plain function with Typer annotations, meant for
 ``app.command("compare")(compare_cmd)``; ``python -m uavswarm.compare_cli ...`` runs it alone.
-Bad input prints one line and exits with code 2, before anything is written.
+Bad input prints one line and exits with code 2, before anything is written (the one error
+path of :mod:`uavswarm.errors`).
 """
 
 from __future__ import annotations
@@ -16,10 +17,12 @@ from typing import Annotated
 import typer
 
 from uavswarm.config import ConfigError
+from uavswarm.errors import EXIT_INPUT, App, guarded, run_app
 
-EXIT_INPUT = 2
+__all__ = ["EXIT_INPUT", "compare_cmd", "main"]
 
 
+@guarded
 def compare_cmd(
     out: Annotated[Path, typer.Option("--out", "-o", help="output directory")],
     methods: Annotated[list[str] | None, typer.Option(
@@ -47,26 +50,25 @@ def compare_cmd(
             return None
         return [x.strip() for item in items for x in item.split(",") if x.strip()]
 
-    from uavswarm.plugins import load_for_cli
+    from uavswarm.plugins import PluginError, load_for_cli
 
     try:
         load_for_cli(plugin)
-        if workers is not None and workers < 1:
-            raise ConfigError(f"--workers {workers}: must be >= 1")
-        sel = select(split(methods), split(scenario), seeds)
-        rep = run_compare(sel, out, workers=workers, progress=progress)
-    except (ConfigError, ImportError) as e:  # a PluginError is an ImportError
-        typer.echo(f"error: {e}", err=True)
-        raise typer.Exit(EXIT_INPUT) from None
+    except PluginError as e:
+        raise ConfigError(f"--plugin: {e}") from None
+    if workers is not None and workers < 1:
+        raise ConfigError(f"--workers {workers}: must be >= 1")
+    sel = select(split(methods), split(scenario), seeds)
+    rep = run_compare(sel, out, workers=workers, progress=progress)
     typer.echo(f"compare: {rep.sweep_line}")
     typer.echo(f"compare: {rep.cases} cases, sweep {rep.seconds_sweep:.1f} s, total "
                f"{rep.seconds_total:.1f} s; wrote {', '.join(str(p) for p in rep.files)}")
 
 
 def main() -> None:
-    app = typer.Typer(add_completion=False, pretty_exceptions_enable=False)
+    app = App(add_completion=False, pretty_exceptions_enable=False)
     app.command("compare")(compare_cmd)
-    app(prog_name="uavswarm compare", args=sys.argv[1:])
+    run_app(app, prog_name="uavswarm compare", args=sys.argv[1:])
 
 
 if __name__ == "__main__":

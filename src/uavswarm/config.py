@@ -11,29 +11,92 @@ from __future__ import annotations
 import math
 import tomllib
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
 
+from uavswarm.errors import one_line, shorten
 from uavswarm.fields import schedules
+from uavswarm.guards import (
+    MAX_KEY_PARTS,
+    InputError,
+    check_depth,
+    parse_toml,
+    punning_error,
+    read_toml_file,
+    resource_error,
+)
 from uavswarm.placement import placement_error
 from uavswarm.reaching import reaching_laws
 from uavswarm.sensing_config import FaultsConfig, SensingConfig, sensing_errors
 
 
 class ConfigError(ValueError):
-    """Invalid scenario input; the message is one line meant for the user."""
+    """Invalid scenario input; the message is one line meant for the user (made one line and
+    cut to :data:`uavswarm.errors.MAX_LINE` characters here, whoever raises it)."""
+
+    def __init__(self, msg: object = "") -> None:
+        super().__init__(one_line(msg))
 
 
-class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+class NoPunning(BaseModel):
+    """Rejects what pydantic's lax mode would coerce: ``true`` for a number, ``"yes"`` or ``1``
+    for a boolean (:func:`uavswarm.guards.punning_error`)."""
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _no_punning(cls, v: Any, info: ValidationInfo) -> Any:
+        f = cls.model_fields.get(info.field_name or "")
+        msg = punning_error(v, f.annotation) if f is not None else None
+        if msg is not None:
+            raise ValueError(msg)
+        return v
+
+
+def params_error(model: type[BaseModel], raw: dict[str, Any]) -> str | None:
+    """The first raw parameter of a registered law or baseline that is the wrong kind
+    (:func:`uavswarm.guards.punning_error`), as ``"name = value: why"``."""
+    for name, v in raw.items():
+        f = model.model_fields.get(name)
+        msg = punning_error(v, f.annotation) if f is not None else None
+        if msg is not None:
+            return f"{name} = {shorten(v)}: {msg}"
+    return None
+
+
+def nonfinite_error(params: BaseModel) -> str | None:
+    """The first parameter of ``params`` that is NaN or ±inf, unless it is ``+inf`` where the
+    default is ``+inf`` (\"no limit\")."""
+    for name, f in type(params).model_fields.items():
+        v = getattr(params, name)
+        if isinstance(v, float) and not math.isfinite(v) and not (v == f.default == math.inf):
+            return f"{name} = {v}: must be a finite number"
+    return None
+
+
+MAX_LENGTH = 1e9
+"""Largest coordinate or side accepted [m] (squared distances stay far from overflow)."""
+
+
+class Strict(NoPunning):
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, allow_inf_nan=False)
 
 
 class InitialConfig(Strict):
     """Initial conditions, drawn from the run's seed."""
 
-    center: list[float] = Field([150.0, 0.0], description="centre of the start square/cube [m]")
-    side: float = Field(60.0, gt=0, description="side of the start square/cube [m]")
+    center: list[Annotated[float, Field(ge=-MAX_LENGTH, le=MAX_LENGTH)]] = Field(
+        [150.0, 0.0], description="centre of the start square/cube [m]")
+    side: float = Field(60.0, gt=0, le=MAX_LENGTH, description="side of the start square/cube "
+                        "[m]")
     min_spacing: float = Field(2.0, ge=0, description="minimum start distance between UAVs [m]")
     speed: float = Field(2.0, ge=0, description="initial speed, random directions [m/s]")
     heading: Literal["random", "velocity", "target"] = Field(
@@ -41,16 +104,18 @@ class InitialConfig(Strict):
 
 
 class FieldConfig(Strict):
-    """Artificial potential field (SPEC §1)."""
+    """Artificial potential field."""
 
-    p_o: list[float] = Field([0.0, 0.0], description="target point p_O [m]")
+    p_o: list[Annotated[float, Field(ge=-MAX_LENGTH, le=MAX_LENGTH)]] = Field(
+        [0.0, 0.0], description="target point p_O [m]")
     k_a: float = Field(0.01, gt=0, description="attraction coefficient k_a [1/s²]")
     eta0: float = Field(1.0, gt=0, description="base repulsion coefficient η_0 [m³/s²]")
     d_s: float = Field(0.3, gt=0, description="safety distance d_s [m]")
     d0: float = Field(14.3, gt=0, description="repulsion range d_0 = d_n [m]")
     schedule: str = Field("segmented", description="coefficient schedule: fixed, segmented, "
                           "continuous, or a registered name")
-    rule: Literal["A", "B", "C", "D"] = Field("A", description="segment rule of Eq. 44 (MATH.md)")
+    rule: Literal["A", "B", "C", "D"] = Field("A", description="segment rule of Eq. 44 "
+                                              "(docs/theory.md)")
     n_segments: int = Field(7, ge=1, description="number of segments n in (d_s, d_0]")
     table: list[tuple[float, float]] | None = Field(
         None, description="user segment table [(d_k [m], η_k), ...], last d_k = d_0")
@@ -69,6 +134,9 @@ class FieldConfig(Strict):
         if self.d0 <= self.d_s:
             raise ValueError(f"d0 = {self.d0} must exceed d_s = {self.d_s}")
         if self.table is not None:
+            if not self.table:
+                raise ValueError("field.table is empty; give rows [d_k, η_k] ending at d0, or "
+                                 "leave it out")
             dk = [r[0] for r in self.table]
             if any(b <= a for a, b in zip([self.d_s, *dk], dk, strict=False)):
                 raise ValueError("table distances must increase strictly from d_s")
@@ -80,12 +148,12 @@ class FieldConfig(Strict):
 
 
 class CruiseConfig(Strict):
-    """Cruise stage (SPEC §3): equilibrium controller, governor, desired-position SMC."""
+    """Cruise stage: equilibrium controller, governor, desired-position SMC."""
 
     c: float = Field(1.0, gt=0, description="sliding-surface slope c [1/s]")
     law: str = Field("clrco", description="reaching law: " + ", ".join(reaching_laws.names()))
     law_params: dict[str, float] = Field(
-        default_factory=dict, description="reaching-law parameters (defaults: SPEC §8)")
+        default_factory=dict, description="reaching-law parameters (defaults: the law's)")
     a_max: float = Field(5.0, gt=0, description="acceleration limit |a_cmd| [m/s²]")
     v_cruise: float = Field(10.0, gt=0, description="governor cruise speed [m/s]")
     omega_f: float = Field(0.5, gt=0, description="governor natural frequency ω_f [rad/s]")
@@ -93,17 +161,23 @@ class CruiseConfig(Strict):
     a_ref_fraction: float = Field(0.5, gt=0, le=1, description="governor acceleration limit "
                                   "as a fraction of a_max")
     variant: Literal["equilibrium", "C2"] = Field(
-        "equilibrium", description="equilibrium controller, or variant C2 of MATH.md")
+        "equilibrium", description="equilibrium controller, or variant C2 (docs/theory.md)")
 
     @model_validator(mode="after")
     def _law(self) -> CruiseConfig:
         if self.law not in reaching_laws:
-            raise ValueError(f"unknown reaching law {self.law!r}; allowed: "
+            raise ValueError(f"unknown reaching law {shorten(self.law)}; allowed: "
                              f"{', '.join(reaching_laws.names())}")
+        bad = params_error(reaching_laws[self.law].params, self.law_params)
+        if bad is not None:
+            raise ValueError(f"law_params.{bad} (law {self.law!r})")
         try:
-            reaching_laws[self.law].params(**self.law_params)
+            resolved = reaching_laws[self.law].params(**self.law_params)
         except ValidationError as e:
             raise ValueError(_law_error(self.law, e)) from None
+        bad = nonfinite_error(resolved)
+        if bad is not None:
+            raise ValueError(f"law_params.{bad} (law {self.law!r})")
         return self
 
     def law_kwargs(self) -> dict[str, float]:
@@ -116,18 +190,19 @@ def _law_error(law: str, e: ValidationError) -> str:
     if err["type"] == "extra_forbidden":
         allowed = ", ".join(reaching_laws[law].params.model_fields)
         return f"law_params.{name}: not a parameter of {law!r} (allowed: {allowed})"
-    return f"law_params.{name} = {err.get('input')!r}: {err['msg'].lower()} (law {law!r})"
+    return f"law_params.{name} = {shorten(err.get('input'))}: {_lower(err['msg'])} (law {law!r})"
 
 
 class ClusterConfig(Strict):
-    """Clustering stage (SPEC §4): velocity and angle laws on unicycles."""
+    """Clustering stage: velocity and angle laws on unicycles."""
 
     k: float = Field(5.0, gt=0, description="velocity-law gain k [m/s per N/kg]")
     k_omega: float = Field(2.0, gt=0, description="angle-law gain k_ω [1/s]")
     v_max: float = Field(5.0, gt=0, description="speed limit |v| [m/s]")
     omega_max: float = Field(math.pi / 2, gt=0, description="turn-rate limit |ω| [rad/s]")
     v_nonneg: bool = Field(False, description="forbid reversing (fixed-wing): v >= 0")
-    form: Literal["P", "centroid", "G"] = Field("P", description="velocity-law form (MATH.md §4)")
+    form: Literal["P", "centroid", "G"] = Field("P", description="velocity-law form "
+                                                "(docs/theory.md)")
     theta_rate: Literal["previous", "analytic"] = Field(
         "previous", description="θ̇_r from the previous sample, or analytic")
     force_deadband: float = Field(1e-3, ge=0, description="|F| below which ω = 0 [m/s²]")
@@ -137,7 +212,8 @@ class ApfConfig(Strict):
     """Second-order APF swarm, Eq. 6 (stage 'apf')."""
 
     damping: float = Field(0.5, ge=0, description="viscous damping c [1/s] (unit mass)")
-    a_max: float = Field(math.inf, gt=0, description="acceleration limit [m/s²]")
+    a_max: float = Field(math.inf, gt=0, allow_inf_nan=True,
+                         description="acceleration limit [m/s²] (inf: none)")
 
 
 class BaselineConfig(Strict):
@@ -151,20 +227,26 @@ class BaselineConfig(Strict):
         from uavswarm.control.baselines import baselines
 
         if self.name not in baselines:
-            raise ValueError(f"unknown baseline {self.name!r}; allowed: "
+            raise ValueError(f"unknown baseline {shorten(self.name)}; allowed: "
                              f"{', '.join(baselines.names())}")
+        bad = params_error(baselines[self.name].params, self.params)
+        if bad is not None:
+            raise ValueError(f"params.{bad} (baseline {self.name!r})")
         try:
-            baselines[self.name].params(**self.params)
+            resolved = baselines[self.name].params(**self.params)
         except ValidationError as e:
             err = e.errors()[0]
             loc = ".".join(str(x) for x in err["loc"])
-            raise ValueError(f"params.{loc} = {err.get('input')!r}: {err['msg'].lower()} "
-                             f"(baseline {self.name!r})") from None
+            raise ValueError(f"params.{loc} = {shorten(err.get('input'))}: "
+                             f"{_lower(err['msg'])} (baseline {self.name!r})") from None
+        bad = nonfinite_error(resolved)
+        if bad is not None:
+            raise ValueError(f"params.{bad} (baseline {self.name!r})")
         return self
 
 
 class MissionConfig(Strict):
-    """Cruise -> cluster staging (SPEC §5)."""
+    """Cruise -> cluster staging."""
 
     switch: Literal["radius", "sliding", "either"] = Field(
         "radius", description="switch when all UAVs are within r_switch (radius), are in the "
@@ -221,7 +303,7 @@ class DisturbanceConfig(Strict):
 
 
 class MetricsConfig(Strict):
-    """Windows and bands of the metrics (SPEC §7)."""
+    """Windows and bands of the metrics."""
 
     cluster_radius: float = Field(10.0, gt=0, description="'clustered' radius about p_O [m]")
     tail_fraction: float = Field(0.5, gt=0, le=1, description="post-reaching / post-settling "
@@ -316,9 +398,19 @@ class Scenario(Strict):
         if (msg := sensing_errors(self)) is not None:
             raise ValueError(msg)
         msg = placement_error(self.n_agents, self.dim, self.initial.side, self.initial.min_spacing)
+        if msg is None:
+            msg = self.resource_error()
         if msg is not None:
             raise ValueError(msg)
         return self
+
+    def resource_error(self, n_seeds: int = 1, stream: bool | None = None) -> str | None:
+        """Why a run of ``n_seeds`` seeds cannot fit this machine (steps, memory), or None;
+        ``stream``: whether the record streams to disk (default: :meth:`streams`)."""
+        stream = self.streams(n_seeds) if stream is None else stream
+        return resource_error(self.time.duration / self.time.Tc, self.record_values(n_seeds),
+                              self.n_agents, n_seeds, self.time.record_every,
+                              self.output.keep_every if stream else None)
 
     @property
     def r_switch(self) -> float:
@@ -380,15 +472,24 @@ def deep_update(base: dict[str, Any], upd: dict[str, Any]) -> dict[str, Any]:
 def parse_override(item: str) -> tuple[list[str], Any]:
     """``"a.b.c=value"`` -> (["a", "b", "c"], value parsed as TOML, else a plain string)."""
     if "=" not in item:
-        raise ConfigError(f"--set {item!r}: expected key=value, e.g. --set cluster.k=2")
+        raise ConfigError(f"--set {shorten(item)}: expected key=value, e.g. --set cluster.k=2")
     key, raw = item.split("=", 1)
     key = key.strip()
     if not key or any(not part for part in key.split(".")):
-        raise ConfigError(f"--set {item!r}: empty key")
+        raise ConfigError(f"--set {shorten(item)}: empty key")
+    if key.count(".") >= MAX_KEY_PARTS:
+        raise ConfigError(f"--set {shorten(key)}: at most {MAX_KEY_PARTS} dotted parts")
     try:
         value = tomllib.loads(f"v = {raw}")["v"]
     except tomllib.TOMLDecodeError:
         value = raw
+    except (RecursionError, ValueError, MemoryError, OverflowError):
+        raise ConfigError(f"--set {shorten(key)}: the value is nested too deeply or is a number "
+                          "too large to read") from None
+    try:
+        check_depth(value, f"--set {shorten(key)}")
+    except InputError as e:
+        raise ConfigError(str(e)) from None
     return key.split("."), value
 
 
@@ -403,14 +504,31 @@ def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any
     return out
 
 
+def _lower(msg: str) -> str:
+    """Pydantic's message with its first letter lowercased (quoted values keep their case)."""
+    return msg[:1].lower() + msg[1:]
+
+
+_TYPE_MESSAGES = {
+    "model_type": "must be a table of keys, e.g. [{loc}] or {loc} = {{...}}",
+    "model_attributes_type": "must be a table of keys, e.g. [{loc}] or {loc} = {{...}}",
+    "dict_type": "must be a table of keys, e.g. {loc} = {{...}}",
+    "finite_number": "must be a finite number (not nan or inf)",
+}
+
+
 def first_error(e: ValidationError) -> tuple[dict[str, Any], str, str]:
     """The first error of ``e`` as ``(error, dotted location, message)``, the message without
-    pydantic's ``"Value error, "`` prefix (shared by the scenario and sweep error lines)."""
+    pydantic's ``"Value error, "`` prefix and never naming an internal class (shared by the
+    scenario and sweep error lines)."""
     err = e.errors()[0]
+    loc = ".".join(str(x) for x in err["loc"])
     msg = err["msg"]
     if msg.startswith("Value error, "):
         msg = msg[len("Value error, "):]
-    return err, ".".join(str(x) for x in err["loc"]), msg
+    if err["type"] in _TYPE_MESSAGES:
+        msg = _TYPE_MESSAGES[err["type"]].format(loc=loc or "table")
+    return err, loc, msg
 
 
 def format_validation_error(e: ValidationError, source: str = "config") -> str:
@@ -425,24 +543,30 @@ def format_validation_error(e: ValidationError, source: str = "config") -> str:
                 break
         allowed = (", ".join(parent.model_fields) if isinstance(parent, type)
                    and issubclass(parent, BaseModel) else "see docs/cli.md")
-        return f"{source}: unknown key {loc!r} (allowed here: {allowed})"
+        return f"{source}: unknown key {shorten(loc)} (allowed here: {allowed})"
     if "input" in err and loc and not isinstance(err["input"], dict | BaseModel):
         if err["type"] not in ("value_error", "assertion_error"):
-            msg = msg.lower()
-        return f"{source}: {loc} = {err['input']!r}: {msg}"
+            msg = _lower(msg)
+        return f"{source}: {loc} = {shorten(err['input'])}: {msg}"
     where = f"{loc}: " if loc else ""
     return f"{source}: {where}{msg}"
 
 
 def read_toml(path: Path, what: str) -> dict[str, Any]:
-    """The TOML table in ``path``; a missing file or bad TOML is a one-line :class:`ConfigError`
-    that starts with ``what`` (e.g. ``"scenario file 'x.toml'"``)."""
-    if not path.is_file():
-        raise ConfigError(f"{what} not found")
+    """The TOML table in ``path``; a missing, unreadable or bad file is a one-line
+    :class:`ConfigError` that starts with ``what`` (e.g. ``"scenario file 'x.toml'"``)."""
     try:
-        return tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"{what}: not valid TOML: {e}") from None
+        return read_toml_file(path, what)
+    except InputError as e:
+        raise ConfigError(str(e)) from None
+
+
+def parse_toml_text(text: str, what: str) -> dict[str, Any]:
+    """TOML text as a table; bad TOML is a one-line :class:`ConfigError`."""
+    try:
+        return parse_toml(text, what)
+    except InputError as e:
+        raise ConfigError(str(e)) from None
 
 
 def build_scenario(data: dict[str, Any], source: str = "config") -> Scenario:
@@ -461,6 +585,9 @@ def build_scenario(data: dict[str, Any], source: str = "config") -> Scenario:
         return Scenario(**data)
     except ValidationError as e:
         raise ConfigError(format_validation_error(e, source)) from None
+    except (RecursionError, MemoryError, OverflowError, ValueError, TypeError) as e:
+        raise ConfigError(f"{source}: cannot be read as a scenario ({type(e).__name__}: "
+                          f"{shorten(str(e), 120)})") from None
 
 
 def load_scenario(path: str | Path | None = None, preset: str | None = None,
@@ -474,13 +601,13 @@ def load_scenario(path: str | Path | None = None, preset: str | None = None,
     source = "config"
     if preset is not None:
         if preset not in PRESETS:
-            raise ConfigError(f"--preset {preset!r}: unknown preset; allowed: "
+            raise ConfigError(f"--preset {shorten(preset)}: unknown preset; allowed: "
                               f"{', '.join(PRESETS)}")
         data = PRESETS[preset]
         source = f"preset {preset}"
     elif path is not None:
         p = Path(path)
-        data = read_toml(p, f"scenario file {str(p)!r}")
+        data = read_toml(p, f"scenario file {shorten(str(p))}")
         source = str(p)
     if overrides:
         data = apply_overrides(data, overrides)

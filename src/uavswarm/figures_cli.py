@@ -12,7 +12,10 @@ from typing import Annotated
 
 import typer
 
+from uavswarm.errors import App, fail, guarded, run_app
 
+
+@guarded
 def figures_cmd(
     out: Annotated[Path, typer.Option("--out", help="output directory (figures, summary.json, "
                                       "results.md, sweeps/)")],
@@ -39,11 +42,9 @@ def figures_cmd(
     try:
         load_for_cli(plugin)
     except PluginError as e:
-        console.print(f"[red]error:[/] --plugin: {e}")
-        raise typer.Exit(2) from None
+        fail(f"--plugin: {e}")
     if out.exists() and not out.is_dir():
-        console.print(f"[red]error:[/] --out {str(out)!r} is a file; give a directory")
-        raise typer.Exit(2)
+        fail(f"--out {str(out)!r} is a file; give a directory")
     command = "uavswarm " + " ".join(shlex.quote(a) for a in sys.argv[1:]) \
         if sys.argv[0].endswith("uavswarm") else "uavswarm figures " + shlex.join(
             ["--out", str(out)] + (["--quick"] if quick else [])
@@ -54,13 +55,13 @@ def figures_cmd(
         write_docs(out, docs)
     for k, c in s["claims"].items():
         console.print(f"claim {k}: [bold]{c['verdict']}[/]")
-    console.print(f"wrote {out / 'summary.json'} in {s['meta']['elapsed_s']} s")
+    console.print(f"wrote {out / 'summary.json'} in {s['meta']['elapsed_s']} s", markup=False)
 
 
 def main() -> None:
-    app = typer.Typer(add_completion=False, pretty_exceptions_enable=False)
+    app = App(add_completion=False, pretty_exceptions_enable=False)
     app.command()(figures_cmd)
-    app()
+    run_app(app)
 
 
 if __name__ == "__main__":

@@ -11,23 +11,29 @@ parking constant in 1-D; about 0.547 and 0.384 in 2-D and 3-D, from the simulati
 literature): redrawing uniform points cannot pack balls of diameter ``min_spacing`` denser."""
 
 
-def _ball_volume(dim: int, diameter: float) -> float:
-    return math.pi ** (dim / 2) / math.gamma(dim / 2 + 1) * (diameter / 2) ** dim
+def _log_ball_volume(dim: int, diameter: float) -> float:
+    """``log`` of the volume of a ``dim``-ball of diameter ``diameter`` (in logs, so that
+    ``1e-300`` or ``1e200`` neither underflow nor overflow)."""
+    return (dim / 2) * math.log(math.pi) - math.lgamma(dim / 2 + 1) \
+        + dim * math.log(diameter / 2)
 
 
 def side_for(n: int, dim: int, min_spacing: float) -> float:
     """The side at which ``n`` points fill half the saturation coverage (redrawing then
     converges in a few rounds)."""
     cover = 0.5 * JAMMING_COVERAGE.get(dim, 0.3841)
-    return (n * _ball_volume(dim, min_spacing) / cover) ** (1 / dim) - min_spacing
+    log_v = math.log(n) + _log_ball_volume(dim, min_spacing) - math.log(cover)
+    return math.exp(min(log_v / dim, 700.0)) - min_spacing
 
 
-def max_spaced_uniform(dim: int, side: float, min_spacing: float) -> int:
+def max_spaced_uniform(dim: int, side: float, min_spacing: float) -> int | float:
     """The most points :func:`uavswarm.mission.spaced_uniform` could ever place: balls of diameter
     ``min_spacing`` at the random-placement saturation coverage :data:`JAMMING_COVERAGE` of a
-    cube of side ``side + min_spacing`` (centres within ``side``)."""
+    cube of side ``side + min_spacing`` (centres within ``side``); ``inf`` beyond 1e300."""
     cover = JAMMING_COVERAGE.get(dim, 0.3841)
-    return int(cover * (side + min_spacing) ** dim / _ball_volume(dim, min_spacing))
+    log_cap = math.log(cover) + dim * math.log(side + min_spacing) \
+        - _log_ball_volume(dim, min_spacing)
+    return int(math.exp(log_cap)) if log_cap < 690 else math.inf
 
 
 def placement_error(n: int, dim: int, side: float, min_spacing: float) -> str | None:

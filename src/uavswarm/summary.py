@@ -271,3 +271,50 @@ def summarize(run: Run) -> list[dict[str, float]]:
     n = len(run.seeds)
     return [{k: float(np.asarray(v, dtype=float).reshape(n)[b]) for k, v in cols.items()}
             for b in range(n)]
+
+
+def aggregate(per_seed: list[dict[str, float]]) -> dict[str, Any]:
+    """Mean and Student-t 95 % interval (:func:`uavswarm.stats.mean_ci`) of every metric over
+    the seeds, finite values only (``None`` where no seed has a finite value)."""
+    from uavswarm.stats import mean_ci
+
+    keys = [k for k in per_seed[0] if k != "seed"]
+    mean: dict[str, Any] = {}
+    ci: dict[str, Any] = {}
+    for k in keys:
+        vals = np.array([r[k] for r in per_seed], dtype=float)
+        vals = vals[np.isfinite(vals)]
+        if vals.size == 0:
+            mean[k], ci[k] = None, None
+            continue
+        r = mean_ci(vals)
+        mean[k] = r["mean"]
+        ci[k] = [r["lo"], r["hi"]]
+    return {"mean": mean, "ci95": ci, "n_seeds": len(per_seed)}
+
+
+NONFINITE_JSON = {"inf": float("inf"), "-inf": float("-inf")}
+"""How ``metrics.json`` writes what JSON has no number for: NaN (a metric that does not apply,
+e.g. a settling time of a run that never settled) as ``null``; ``+inf`` and ``-inf`` as the
+strings ``"inf"`` and ``"-inf"`` (``float("inf")`` reads them back)."""
+
+
+def encode_metrics(obj: Any) -> Any:
+    """``obj`` with NaN -> ``None`` and ±inf -> ``"inf"``/``"-inf"`` (:data:`NONFINITE_JSON`),
+    so strict JSON keeps them apart."""
+    if isinstance(obj, float | np.floating) and not np.isfinite(obj):
+        return None if np.isnan(obj) else ("inf" if obj > 0 else "-inf")
+    if isinstance(obj, dict):
+        return {k: encode_metrics(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [encode_metrics(v) for v in obj]
+    return obj
+
+
+def decode_metric(value: Any) -> float:
+    """A ``metrics.json`` value as a float (``None`` -> NaN, ``"inf"``/``"-inf"`` -> ±inf)."""
+    if value is None:
+        return float("nan")
+    if isinstance(value, str):
+        return NONFINITE_JSON[value]
+    return float(value)

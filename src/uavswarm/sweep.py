@@ -52,6 +52,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from uavswarm.errors import escape, shorten
 from uavswarm.sweep_spec import (  # noqa: F401
     LOCK,
     MANIFEST,
@@ -81,12 +82,15 @@ from uavswarm.sweep_spec import (  # noqa: F401
     parse_sweep,
 )
 from uavswarm.sweep_store import (  # noqa: F401
+    SWEEP_ENTRIES,
     Status,
     _atomic_write_bytes,
     _lock,
+    check_sweep_dir,
     load_results,
     read_manifest,
     read_parts,
+    remove_stale_temporaries,
     sweep_status,
     sweep_table,
     write_manifest,
@@ -110,7 +114,10 @@ from uavswarm.sweep_tasks import (  # noqa: F401
 def _local_cluster_kwargs(n: int) -> dict[str, Any]:
     import logging
 
-    return dict(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
+    # the scheduler and dashboard on the loopback interface only: the dashboard shows (and
+    # lets anyone stop) the work
+    return dict(n_workers=n, threads_per_worker=1, processes=True,
+                dashboard_address="127.0.0.1:0", host="127.0.0.1",
                 silence_logs=logging.ERROR)
 
 
@@ -130,7 +137,8 @@ def open_client(scheduler: str | None = None, workers: int | None = None,
         try:
             client = Client(scheduler, timeout=timeout)
         except (OSError, TimeoutError, ValueError) as e:
-            raise SweepError(f"--scheduler {scheduler!r}: cannot connect ({type(e).__name__}: "
+            raise SweepError(f"--scheduler {shorten(scheduler)}: cannot connect "
+                             f"({type(e).__name__}: "
                              f"{str(e).splitlines()[0] if str(e) else ''}); check the address "
                              "and that `dask scheduler` runs there") from None
         try:
@@ -198,15 +206,17 @@ def _progress(console: Any, enabled: bool) -> Any:
 
 def run_sweep(sweep: Sweep, out: str | Path, *, client: Any = None, scheduler: str | None = None,
               workers: int | None = None, progress: bool = True, retry_failed: bool = False,
-              console: Any = None, connect_timeout: float = 20.0) -> SweepReport:
+              console: Any = None, connect_timeout: float = 20.0, force: bool = True
+              ) -> SweepReport:
     """Run the unfinished cases of ``sweep`` and record them under ``out``.
 
     ``client``: an existing :class:`distributed.Client`; else ``scheduler`` (an address), else
     a local cluster of ``workers`` processes.  Finished IDs are skipped (failed ones too unless
-    ``retry_failed``).  Validation and the connection happen before anything is written."""
+    ``retry_failed``).  Validation and the connection happen before anything is written.
+    ``out`` must not hold another sweep (:func:`check_sweep_dir`); ``force=False`` (the
+    command line's default) also refuses a directory holding files that no sweep wrote."""
     out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise SweepError(f"--out {str(out)!r} is a file; give a directory")
+    check_sweep_dir(out, sweep, force)
     finished: set[str] = set()
     if (out / RESULTS).is_dir():
         prev = load_results(out)
@@ -223,8 +233,7 @@ def run_sweep(sweep: Sweep, out: str | Path, *, client: Any = None, scheduler: s
         out.mkdir(parents=True, exist_ok=True)
         stack.enter_context(_lock(out))
         write_manifest(out, sweep)
-        for stale in (out / RESULTS).glob(".*.tmp") if (out / RESULTS).is_dir() else []:
-            stale.unlink(missing_ok=True)
+        remove_stale_temporaries(out)
         if not pending:
             return SweepReport(len(sweep.cases), len(sweep.cases), 0, 0, 0, 0.0, 0, out)
         n_workers = max(1, len(client.scheduler_info().get("workers", {})))
@@ -260,7 +269,7 @@ def _execute(sweep: Sweep, pending: list[Case], out: Path, client: Any, n_worker
     bar = _progress(console, show)
     try:
         with bar:
-            tid = bar.add_task(sweep.spec.name[:20], total=len(pending), failed=0,
+            tid = bar.add_task(escape(sweep.spec.name[:20]), total=len(pending), failed=0,
                                rate="")
             for fut in as_completed([f for f, _ in futures.values()]):
                 task = futures.pop(fut.key)[1]

@@ -20,8 +20,9 @@ import typer
 from typer.core import TyperGroup
 
 from uavswarm.config import ConfigError
+from uavswarm.errors import EXIT_FAILED, EXIT_INPUT, App, fail, plain, run_app
 
-EXIT_INPUT = 2
+__all__ = ["EXIT_INPUT", "main", "sweep_app"]
 
 
 class SweepGroup(TyperGroup):
@@ -33,15 +34,10 @@ class SweepGroup(TyperGroup):
         return super().parse_args(ctx, args)
 
 
-sweep_app = typer.Typer(
+sweep_app = App(
     cls=SweepGroup, no_args_is_help=True, add_completion=False,
     help="Parameter sweeps and Monte-Carlo on Dask (local cluster by default). "
          "`sweep SWEEP.toml --out DIR` runs a sweep file; see docs/sweeps.md.")
-
-
-def _fail(msg: str) -> typer.Exit:
-    typer.echo(f"error: {msg}", err=True)
-    return typer.Exit(EXIT_INPUT)
 
 
 @sweep_app.command("run")
@@ -56,26 +52,32 @@ def run_cmd(
         "--retry-failed", help="run cases recorded as failed again")] = False,
     progress: Annotated[bool, typer.Option(help="show the progress bar")] = True,
     connect_timeout: Annotated[float, typer.Option(
-        help="seconds to wait for --scheduler")] = 20.0,
+        min=0.0, max=3600.0, help="seconds to wait for --scheduler")] = 20.0,
     plugin: Annotated[list[str] | None, typer.Option(
         "--plugin", help="import MODULE first, here and on every worker (it registers laws, "
         "plants, ...), repeatable")] = None,
+    force: Annotated[bool, typer.Option(help="write into a directory holding files that no "
+                                        "sweep wrote (beside them; never replacing them)")]
+    = False,
 ) -> None:
-    """Run the unfinished cases of SWEEP_FILE, writing results under --out."""
+    """Run the unfinished cases of SWEEP_FILE, writing results under --out.
+
+    Exits with code 1 when cases of the sweep are recorded as failed (see `sweep status`)."""
     from uavswarm.plugins import PluginError, load_for_cli
-    from uavswarm.sweep import load_sweep, run_sweep
+    from uavswarm.sweep import load_sweep, run_sweep, sweep_status
 
     try:
         load_for_cli(plugin)
     except PluginError as e:
-        raise _fail(f"--plugin: {e}") from None
-    try:
-        sweep = load_sweep(sweep_file)
-        report = run_sweep(sweep, out, scheduler=scheduler, workers=workers, progress=progress,
-                           retry_failed=retry_failed, connect_timeout=connect_timeout)
-    except ConfigError as e:
-        raise _fail(str(e)) from None
+        raise ConfigError(f"--plugin: {e}") from None
+    sweep = load_sweep(sweep_file)
+    report = run_sweep(sweep, out, scheduler=scheduler, workers=workers, progress=progress,
+                       retry_failed=retry_failed, connect_timeout=connect_timeout, force=force)
     typer.echo(f"sweep {sweep.spec.name}: {report.line()}")
+    failed = sweep_status(out).failed
+    if failed:
+        fail(f"{failed} of {report.total} cases failed; see `uavswarm sweep status {out}` "
+             "(rerun them with --retry-failed)", code=EXIT_FAILED)
 
 
 def _check_dir(d: Path) -> None:
@@ -98,15 +100,15 @@ def table_cmd(
     """Mean and 95 % confidence interval (Student t) of each metric per group."""
     from uavswarm.sweep import sweep_status, sweep_table
 
-    try:
-        if out is not None and out.suffix not in (".csv", ".parquet", ".json"):
-            raise ConfigError(f"--out {str(out)!r}: unknown table format {out.suffix!r}; use "
-                              ".csv, .parquet or .json")
-        _check_dir(directory)
-        df = sweep_table(directory, group_by=group_by or None, metrics=metric or None)
-        st = sweep_status(directory)
-    except ConfigError as e:
-        raise _fail(str(e)) from None
+    if out is not None and out.suffix not in (".csv", ".parquet", ".json"):
+        raise ConfigError(f"--out {str(out)!r}: unknown table format {out.suffix!r}; use "
+                          ".csv, .parquet or .json")
+    if out is not None and out.exists():
+        raise ConfigError(f"--out {str(out)!r} exists; give a new file name (an existing file "
+                          "is never replaced)")
+    _check_dir(directory)
+    df = sweep_table(directory, group_by=group_by or None, metrics=metric or None)
+    st = sweep_status(directory)
     _print_table(df)
     typer.echo(f"{st.line()}" + ("  (see `uavswarm sweep status`)" if st.failed else ""))
     if out is not None:
@@ -128,7 +130,7 @@ def _print_table(df: Any) -> None:
     for c in df.columns:
         t.add_column(str(c), justify="right" if df[c].dtype.kind in "fiu" else "left")
     for row in df.itertuples(index=False):
-        t.add_row(*[f"{v:.6g}" if isinstance(v, float) else str(v) for v in row])
+        t.add_row(*[f"{v:.6g}" if isinstance(v, float) else plain(v) for v in row])
     Console(width=max(120, Console().width)).print(t)
 
 
@@ -143,11 +145,8 @@ def status_cmd(
 
     from uavswarm.sweep import read_manifest, sweep_status
 
-    try:
-        man = read_manifest(directory)
-        st = sweep_status(directory)
-    except ConfigError as e:
-        raise _fail(str(e)) from None
+    man = read_manifest(directory)
+    st = sweep_status(directory)
     typer.echo(f"sweep {man['name']}: {st.line()}")
     if st.failed:
         typer.echo("failed:")
@@ -160,7 +159,7 @@ def status_cmd(
 
 
 def main() -> None:
-    sweep_app(prog_name="uavswarm sweep")
+    run_app(sweep_app, prog_name="uavswarm sweep")
 
 
 if __name__ == "__main__":

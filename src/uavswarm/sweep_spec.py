@@ -6,7 +6,6 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -16,12 +15,16 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from uavswarm.config import (
     PRESETS,
     ConfigError,
+    NoPunning,
     Scenario,
     apply_overrides,
     build_scenario,
     first_error,
+    parse_toml_text,
     read_toml,
 )
+from uavswarm.errors import shorten
+from uavswarm.guards import MAX_KEY_PARTS, InputError, read_text_file
 
 MANIFEST = "sweep.json"
 RESULTS = "results"
@@ -31,6 +34,8 @@ THREAD_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS
               "OPENBLAS_NUM_THREADS": "1"}
 METRIC_PREFIX = "metric."
 PARAM_PREFIX = "param."
+MAX_CASES = 1_000_000
+"""Most cases (axis combinations x seeds) one sweep may hold."""
 
 
 class SweepError(ConfigError):
@@ -52,8 +57,8 @@ def package_version() -> str:
 
 
 # ------------------------------------------------------------------------------ sweep schema
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", populate_by_name=True)
+class _Strict(NoPunning):
+    model_config = ConfigDict(extra="forbid", populate_by_name=True, allow_inf_nan=False)
 
 
 class BaseSpec(_Strict):
@@ -68,14 +73,14 @@ class BaseSpec(_Strict):
         if (self.preset is None) == (self.file is None):
             raise ValueError("give exactly one of base.preset or base.file")
         if self.preset is not None and self.preset not in PRESETS:
-            raise ValueError(f"base.preset {self.preset!r} is unknown; allowed: "
+            raise ValueError(f"base.preset {shorten(self.preset)} is unknown; allowed: "
                              f"{', '.join(PRESETS)}")
         return self
 
 
 class SeedRange(_Strict):
-    start: int = Field(0, ge=0)
-    count: int = Field(..., ge=1)
+    start: int = Field(0, ge=0, le=2**63 - 1 - MAX_CASES)
+    count: int = Field(..., ge=1, le=MAX_CASES)
 
 
 class ExecutionSpec(_Strict):
@@ -99,7 +104,8 @@ class SweepSpec(_Strict):
     grid: dict[str, list[Any]] = Field(default_factory=dict, description="cartesian axes")
     zipped: list[dict[str, list[Any]]] = Field(default_factory=list, alias="zip",
                                                description="zipped axes, one table per group")
-    seeds: int | list[int] | SeedRange = Field(1, description="count, list, or {start, count}")
+    seeds: int | list[int] | SeedRange = Field(1, description="count, list, or {start, count}",
+                                                union_mode="left_to_right")
     execution: ExecutionSpec = Field(default_factory=ExecutionSpec)
 
     @field_validator("seeds")
@@ -107,14 +113,19 @@ class SweepSpec(_Strict):
     def _seeds(cls, v: int | list[int] | SeedRange) -> int | list[int] | SeedRange:
         if isinstance(v, int) and v < 1:
             raise ValueError("seeds must be a positive count, a list, or {start, count}")
+        if isinstance(v, int) and v > MAX_CASES:
+            raise ValueError(f"seeds = {v}: at most {MAX_CASES} seeds per sweep")
         if isinstance(v, list):
             if not v:
                 raise ValueError("the seed list is empty")
-            if any(s < 0 for s in v):
-                raise ValueError("seeds must be >= 0")
-            dup = sorted({s for s in v if v.count(s) > 1})
+            if len(v) > MAX_CASES:
+                raise ValueError(f"{len(v)} seeds: at most {MAX_CASES} per sweep")
+            if any(s < 0 or s >= 2**63 for s in v):
+                raise ValueError("seeds must be >= 0 and < 2**63")
+            seen: set[int] = set()
+            dup = sorted({s for s in v if s in seen or seen.add(s)})  # type: ignore[func-returns-value]
             if dup:
-                raise ValueError(f"duplicate seeds {dup}")
+                raise ValueError(f"duplicate seeds {dup[:10]}")
         return v
 
     def seed_list(self) -> list[int]:
@@ -143,12 +154,12 @@ def _format_sweep_error(e: ValidationError, source: str) -> str:
         last = str(err["loc"][-1])
         top = {f.alias or n for n, f in SweepSpec.model_fields.items()}
         if len(err["loc"]) > 1 and last in top:
-            allowed += (f"; top-level keys such as {last!r} go before the first [table]")
-        return f"{source}: unknown key {loc!r} (allowed here: {allowed})"
+            allowed += (f"; top-level keys such as {shorten(last)} go before the first [table]")
+        return f"{source}: unknown key {shorten(loc)} (allowed here: {allowed})"
     if err["type"] == "missing":
         return f"{source}: {loc} is missing (e.g. [base] preset = \"paper-mission\")"
     if "input" in err and err["type"] not in ("value_error", "assertion_error") and loc:
-        return f"{source}: {loc} = {err['input']!r}: {msg.lower()}"
+        return f"{source}: {loc} = {shorten(err['input'])}: {msg[:1].lower() + msg[1:]}"
     return f"{source}: {loc + ': ' if loc else ''}{msg}"
 
 
@@ -156,7 +167,10 @@ def _check_key(key: str, source: str, where: str) -> list[str]:
     """Path of a config key, checked against the Scenario schema."""
     path = key.split(".")
     if any(not p for p in path):
-        raise SweepError(f"{source}: {where} key {key!r} is empty in part")
+        raise SweepError(f"{source}: {where} key {shorten(key)} is empty in part")
+    if len(path) > MAX_KEY_PARTS:
+        raise SweepError(f"{source}: {where} key {shorten(key)}: at most {MAX_KEY_PARTS} "
+                         "dotted parts")
     if path == ["seed"]:
         raise SweepError(f"{source}: {where} key 'seed': vary seeds with the top-level `seeds`")
     model: Any = Scenario
@@ -165,11 +179,11 @@ def _check_key(key: str, source: str, where: str) -> list[str]:
             # a free-form dict (cruise.law_params, baseline.params): any sub-key
             if model is dict or getattr(model, "__origin__", None) is dict:
                 return path
-            raise SweepError(f"{source}: {where} key {key!r}: "
-                             f"{'.'.join(path[:i])!r} has no sub-keys")
+            raise SweepError(f"{source}: {where} key {shorten(key)}: "
+                             f"{shorten('.'.join(path[:i]))} has no sub-keys")
         if part not in model.model_fields:
             prefix = ".".join(path[:i])
-            raise SweepError(f"{source}: {where} key {key!r}: unknown key {part!r}"
+            raise SweepError(f"{source}: {where} key {shorten(key)}: unknown key {shorten(part)}"
                              f"{' in ' + repr(prefix) if prefix else ''} (allowed here: "
                              f"{', '.join(model.model_fields)})")
         model = model.model_fields[part].annotation
@@ -237,9 +251,9 @@ class Sweep:
 def parse_sweep(text: str, source: str = "sweep", base_dir: str | Path = ".") -> Sweep:
     """Validate and expand a sweep file's text; raises :class:`SweepError` (one line)."""
     try:
-        raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise SweepError(f"{source}: not valid TOML: {e}") from None
+        raw = parse_toml_text(text, source)
+    except ConfigError as e:
+        raise SweepError(str(e)) from None
     try:
         spec = SweepSpec.model_validate(raw)
     except ValidationError as e:
@@ -249,9 +263,11 @@ def parse_sweep(text: str, source: str = "sweep", base_dir: str | Path = ".") ->
 
 def load_sweep(path: str | Path) -> Sweep:
     p = Path(path)
-    if not p.is_file():
-        raise SweepError(f"sweep file {str(p)!r} not found")
-    return parse_sweep(p.read_text(), str(p), p.parent)
+    try:
+        text = read_text_file(p, f"sweep file {shorten(str(p))}")
+    except InputError as e:
+        raise SweepError(str(e)) from None
+    return parse_sweep(text, str(p), p.parent)
 
 
 def _base_data(spec: SweepSpec, source: str, base_dir: Path) -> tuple[dict[str, Any], str]:
@@ -261,7 +277,7 @@ def _base_data(spec: SweepSpec, source: str, base_dir: Path) -> tuple[dict[str, 
     else:
         p = Path(b.file) if Path(b.file).is_absolute() else base_dir / b.file  # type: ignore[arg-type]
         try:
-            data = read_toml(p, f"{source}: base.file {str(p)!r}")
+            data = read_toml(p, f"{source}: base.file {shorten(str(p))}")
         except ConfigError as e:
             raise SweepError(str(e)) from None
         where = str(p)
@@ -283,6 +299,12 @@ def expand(spec: SweepSpec, source: str = "sweep", base_dir: str | Path = ".",
     The sweep's ``plugins`` are imported first and join every case's ``plugins``."""
     from uavswarm.plugins import PluginError, load_plugins
 
+    n_cases = len(spec.seed_list()) if not isinstance(spec.seeds, int) else spec.seeds
+    for table in spec.axes():
+        n_cases *= max((len(v) for v in table.values()), default=1)
+    if n_cases > MAX_CASES:
+        raise SweepError(f"{source}: {n_cases:.3g} cases (axes x seeds); at most {MAX_CASES} "
+                         "per sweep: split it into several sweeps or use fewer seeds")
     try:
         load_plugins(spec.plugins)
     except PluginError as e:
@@ -301,7 +323,7 @@ def expand(spec: SweepSpec, source: str = "sweep", base_dir: str | Path = ".",
         lengths = {k: len(v) for k, v in table.items()}
         for key, values in table.items():
             if key in seen_keys:
-                raise SweepError(f"{source}: {where} key {key!r} is already an axis in "
+                raise SweepError(f"{source}: {where} key {shorten(key)} is already an axis in "
                                  f"{seen_keys[key]}; each key may vary in one place only")
             seen_keys[key] = where
             if not values:
@@ -315,6 +337,7 @@ def expand(spec: SweepSpec, source: str = "sweep", base_dir: str | Path = ".",
         factors.append([{k: (paths[k], table[k][j], shown[k][j]) for k in table}
                         for j in range(n)])
     seeds = spec.seed_list()
+    batch = spec.execution.batch_size or spec.execution.max_batch
     groups: dict[str, dict[str, Any]] = {}
     group_params: dict[str, dict[str, Any]] = {}
     cases: list[Case] = []
@@ -325,16 +348,20 @@ def expand(spec: SweepSpec, source: str = "sweep", base_dir: str | Path = ".",
             for key, (path, value, shown_v) in assign.items():
                 data = _set_path(data, path, value)
                 params[key] = shown_v
-        label = ", ".join(f"{k}={v!r}" for k, v in params.items()) or "base"
+        label = ", ".join(f"{k}={shorten(v, 40)}" for k, v in params.items()) or "base"
         try:
             cfg = build_scenario(data, f"{source}: case {label}")
         except ConfigError as e:
             raise SweepError(str(e)) from None
+        too_big = cfg.resource_error(min(len(seeds), batch), stream=False)
+        if too_big is not None:
+            raise SweepError(f"{source}: case {label}: {too_big} (a task runs up to {batch} "
+                             "seeds at once: lower execution.batch_size or max_batch)")
         resolved = cfg.model_dump(mode="json")
         resolved["seed"] = 0
         gid = _digest({"config": resolved, "version": version})
         if gid in groups:
-            other = ", ".join(f"{k}={v!r}" for k, v in group_params[gid].items())
+            other = ", ".join(f"{k}={shorten(v, 40)}" for k, v in group_params[gid].items())
             raise SweepError(f"{source}: cases {label} and {other} resolve to the same "
                              "configuration; remove the duplicate axis value")
         groups[gid] = resolved

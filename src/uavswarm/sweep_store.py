@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from uavswarm.errors import shorten
 from uavswarm.stats import mean_ci
 from uavswarm.sweep_spec import (
     LOCK,
@@ -106,9 +107,53 @@ def read_manifest(out: str | Path) -> dict[str, Any]:
         raise SweepError(f"{out}: not a sweep output directory (no {MANIFEST}); run "
                          f"`uavswarm sweep SWEEP.toml --out {out}` first")
     try:
-        return json.loads(p.read_text())
-    except json.JSONDecodeError as e:
-        raise SweepError(f"{p}: unreadable manifest ({e})") from None
+        man = json.loads(p.read_text())
+    except (OSError, ValueError) as e:
+        raise SweepError(f"{p}: unreadable manifest ({type(e).__name__}: {e})") from None
+    if not isinstance(man, dict) or not isinstance(man.get("cases"), list):
+        raise SweepError(f"{p}: not a sweep manifest; run `uavswarm sweep SWEEP.toml --out "
+                         f"{out}` into a new directory")
+    return man
+
+
+SWEEP_ENTRIES = (MANIFEST, RESULTS, TRAJECTORIES, LOCK)
+"""What a sweep writes into its directory."""
+
+
+def check_sweep_dir(out: Path, sweep: Sweep, force: bool = False) -> None:
+    """Refuse ``out`` (one line) when it is a file, holds another sweep (another name), or holds
+    files that no sweep wrote (unless ``force``; sweep files never replace them)."""
+    q = shorten(str(out))
+    if out.exists() and not out.is_dir():
+        raise SweepError(f"--out {q} is a file; give a directory")
+    if not out.is_dir():
+        return
+    if (out / MANIFEST).is_file():
+        name = read_manifest(out).get("name")
+        if name != sweep.spec.name:
+            raise SweepError(f"--out {q} holds the results of sweep {shorten(name)}, not of "
+                             f"{shorten(sweep.spec.name)}; give another --out (or rename the "
+                             "sweep back)")
+    clash = [n for n in SWEEP_ENTRIES if (out / n).is_symlink()
+             or (n in (RESULTS, TRAJECTORIES) and (out / n).exists() and not (out / n).is_dir())]
+    if clash:
+        raise SweepError(f"--out {q}: {clash[0]!r} there is not a sweep's; move it away or "
+                         "choose another --out")
+    foreign = sorted(p.name for p in out.iterdir() if p.name not in SWEEP_ENTRIES)
+    if foreign and not (out / MANIFEST).is_file() and not force:
+        raise SweepError(f"--out {q} holds files that no sweep wrote ("
+                         + ", ".join(repr(n) for n in foreign[:3])
+                         + (" ..." if len(foreign) > 3 else "") + "); give a new or empty "
+                         "directory, or --force to write beside them (they are never replaced)")
+
+
+def remove_stale_temporaries(out: Path) -> None:
+    """Hidden ``.*.tmp`` files of killed sweeps (the caller holds the directory's lock)."""
+    for sub in (RESULTS, TRAJECTORIES):
+        d = out / sub
+        if d.is_dir() and not d.is_symlink():
+            for stale in d.glob(".*.tmp"):
+                stale.unlink(missing_ok=True)
 
 
 def write_manifest(out: Path, sweep: Sweep) -> None:
@@ -206,7 +251,7 @@ def sweep_table(out: str | Path, group_by: list[str] | None = None,
         elif k2 in axes:
             cols.append(PARAM_PREFIX + k2)
         else:
-            raise SweepError(f"--group-by {k!r}: not an axis of this sweep (axes: "
+            raise SweepError(f"--group-by {shorten(k)}: not an axis of this sweep (axes: "
                              f"{', '.join([*axes, 'seed']) or 'seed'})")
     ids = {c["case_id"] for c in man["cases"]}
     df = load_results(out)
@@ -217,7 +262,7 @@ def sweep_table(out: str | Path, group_by: list[str] | None = None,
         bad = [m for m in want if m not in metric_cols]
         if bad:
             have = ", ".join(c[len(METRIC_PREFIX):] for c in metric_cols)
-            raise SweepError(f"--metric {bad[0][len(METRIC_PREFIX):]!r}: unknown metric "
+            raise SweepError(f"--metric {shorten(bad[0][len(METRIC_PREFIX):])}: unknown metric "
                              f"(available: {have})")
         metric_cols = want
     out_cols = [*keys, "metric", "n", "failed", "mean", "std", "ci95_lo", "ci95_hi"]
