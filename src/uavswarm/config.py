@@ -15,10 +15,8 @@ from typing import Annotated, Any, Literal
 
 from pydantic import (
     BaseModel,
-    ConfigDict,
     Field,
     ValidationError,
-    ValidationInfo,
     field_validator,
     model_validator,
 )
@@ -37,6 +35,7 @@ from uavswarm.guards import (
 from uavswarm.placement import placement_error
 from uavswarm.reaching import reaching_laws
 from uavswarm.sensing_config import FaultsConfig, SensingConfig, sensing_errors
+from uavswarm.strict_model import Strict
 
 
 class ConfigError(ValueError):
@@ -45,20 +44,6 @@ class ConfigError(ValueError):
 
     def __init__(self, msg: object = "") -> None:
         super().__init__(one_line(msg))
-
-
-class NoPunning(BaseModel):
-    """Rejects what pydantic's lax mode would coerce: ``true`` for a number, ``"yes"`` or ``1``
-    for a boolean (:func:`uavswarm.guards.punning_error`)."""
-
-    @field_validator("*", mode="before")
-    @classmethod
-    def _no_punning(cls, v: Any, info: ValidationInfo) -> Any:
-        f = cls.model_fields.get(info.field_name or "")
-        msg = punning_error(v, f.annotation) if f is not None else None
-        if msg is not None:
-            raise ValueError(msg)
-        return v
 
 
 def params_error(model: type[BaseModel], raw: dict[str, Any]) -> str | None:
@@ -84,10 +69,6 @@ def nonfinite_error(params: BaseModel) -> str | None:
 
 MAX_LENGTH = 1e9
 """Largest coordinate or side accepted [m] (squared distances stay far from overflow)."""
-
-
-class Strict(NoPunning):
-    model_config = ConfigDict(extra="forbid", validate_assignment=True, allow_inf_nan=False)
 
 
 class InitialConfig(Strict):

@@ -15,7 +15,6 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from uavswarm.config import (
     PRESETS,
     ConfigError,
-    NoPunning,
     Scenario,
     apply_overrides,
     build_scenario,
@@ -25,6 +24,7 @@ from uavswarm.config import (
 )
 from uavswarm.errors import shorten
 from uavswarm.guards import MAX_KEY_PARTS, InputError, read_text_file
+from uavswarm.strict_model import NoPunning
 
 MANIFEST = "sweep.json"
 RESULTS = "results"
