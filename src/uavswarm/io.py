@@ -113,6 +113,8 @@ def to_dataset(run: Run) -> xr.Dataset:
             dims = (*lead, "time", "agent")
         elif shape == ():
             dims = (*lead, "time")
+        elif len(shape) == 2 and shape[0] == n_agents:  # a plant's vector extra
+            dims = (*lead, "time", "agent", f"{key}_index")
         else:
             continue
         data[key] = (dims, sel(val))

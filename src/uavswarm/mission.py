@@ -196,7 +196,13 @@ def plant_of(cfg: Scenario, entry: Stage | Mission | None = None) -> Plant:
         raise ConfigError(f"plant.name: {e.args[0]}") from None
     except (TypeError, ValueError) as e:
         raise ConfigError(f"plant.params: plant {name!r} rejects them ({e})") from None
-    if plant.command != entry.command:
+    want = entry.command
+    if plant.command != want and hasattr(plant, "for_command"):
+        try:  # a plant that takes several kinds of command (the quadrotor plants)
+            plant = plant.for_command(want)
+        except ValueError as e:
+            raise ConfigError(f"plant.name = {name!r}: {e}") from None
+    if plant.command != want:
         raise ConfigError(f"plant.name = {name!r} takes {plant.command} commands, but stage "
                           f"{cfg.stage!r} gives {entry.command} commands; pick a plant that "
                           "takes them")

@@ -350,3 +350,17 @@ def make_plant(name: str, dim: int, n_sub: int, params: Mapping[str, Any] | None
                ) -> Plant:
     """Build the registered plant ``name`` (raises ``KeyError`` listing the known ones)."""
     return plants[name](dim=dim, n_sub=n_sub, **dict(params or {}))
+
+
+def _vehicle_factory(kind: str) -> PlantFactory:
+    def make(dim: int = 2, n_sub: int = 4, **params: Any) -> Plant:
+        from uavswarm.vehicles.quad_plants import make_vehicle_plant
+
+        return make_vehicle_plant(kind, dim, n_sub, **params)
+
+    make.__doc__ = f"The {kind!r} quadrotor plant (:mod:`uavswarm.vehicles.quad_plants`)."
+    return make
+
+
+for _kind in ("quad", "rotorpy", "lagged"):
+    plants.register(_kind, _vehicle_factory(_kind))

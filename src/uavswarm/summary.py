@@ -247,6 +247,33 @@ def registered_metrics(ctx: Context) -> dict[str, Array]:
             for _, m in M.metric_functions.items() if m.summary is not None}
 
 
+@register_summary
+def vehicle_realism(ctx: Context) -> dict[str, Array]:
+    """A quadrotor plant's extras (:mod:`uavswarm.vehicles.quad_plants`): 3-D collisions at the
+    inner rate against twice the vehicle radius (a recorded sample counts when some UAV's
+    smallest neighbour distance over the period before it fell below ``2 · plant.radius``),
+    the fraction of inner steps with a saturated actuator, the largest tilt and altitude error."""
+    sig = ctx.run.result.signals
+    if "nn_distance_3d" not in sig:
+        return {}
+    plant = ctx.run.plant
+    nn = np.asarray(sig["nn_distance_3d"], float)[:, 1:]  # sample 0 precedes any inner step
+    hit = np.any(nn < 2.0 * plant.radius, axis=-1)
+    t = ctx.t[1:]
+    first = np.array([t[np.flatnonzero(h)[0]] if h.any() else np.nan for h in hit])
+    out = {"min_distance_3d": np.min(nn, axis=(-1, -2)),
+           "collision_samples_3d": hit.sum(axis=-1).astype(float),
+           "first_collision_time_3d": first,
+           "vehicle_radius": np.full(nn.shape[0], float(plant.radius)),
+           "motor_saturated_fraction": np.mean(np.asarray(sig["motor_saturated"])[:, 1:],
+                                               axis=(-1, -2)),
+           "max_tilt": np.max(np.asarray(sig["tilt"]), axis=(-1, -2))}
+    if "altitude" in sig:
+        out["max_altitude_error"] = np.max(np.abs(np.asarray(sig["altitude"]) - plant.z0),
+                                           axis=(-1, -2))
+    return out
+
+
 def context(run: Run) -> Context:
     """The arrays a summary entry reads; the stage masks come from the run's stage entries
     (:data:`uavswarm.stages.stages`): cruise samples are those of a stage with

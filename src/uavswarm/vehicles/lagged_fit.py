@@ -38,7 +38,7 @@ def fly(plant, a_seq: Array, Tc: float = 0.05) -> Array:
     """Velocities ``(T + 1, n_uav, 2)`` of ``plant`` (stage cruise) under ``a_seq``."""
     n = a_seq.shape[1]
     p0 = np.stack([np.arange(n) * 5.0, np.zeros(n)], axis=-1)[None]
-    x = plant.init(p0, np.zeros_like(p0), np.zeros((1, n)))
+    x = plant.init({"p": p0, "v": np.zeros_like(p0), "theta": np.zeros((1, n))})
     d = np.zeros((1, n, plant.n_d))
     out = [x[0, :, 2:4]]
     for a in a_seq:
@@ -51,14 +51,14 @@ def fit_lagged(vehicle_name: str, seed: int = 0) -> tuple[float, float, float]:
     """``(τ, c_d, rms velocity residual [m/s])`` of the lagged plant fitted to ``quad``."""
     from scipy.optimize import least_squares
 
-    from uavswarm.vehicles.plants import LaggedPlant, QuadPlant
+    from uavswarm.vehicles.quad_plants import LaggedPlant, QuadPlant
 
     a_seq = commands(seed)
-    v_quad = fly(QuadPlant(stage="cruise", vehicle_name=vehicle_name), a_seq)
-    c0 = QuadPlant(vehicle_name=vehicle_name).veh.hover_drag_rate
+    v_quad = fly(QuadPlant(command="acceleration", vehicle=vehicle_name), a_seq)
+    c0 = QuadPlant(vehicle=vehicle_name).veh.hover_drag_rate
 
     def resid(theta: Array) -> Array:
-        lag = LaggedPlant(stage="cruise", vehicle_name=vehicle_name, tau=float(theta[0]),
+        lag = LaggedPlant(command="acceleration", vehicle=vehicle_name, tau=float(theta[0]),
                           drag=float(theta[1]))
         return (fly(lag, a_seq) - v_quad).ravel()
 

@@ -18,38 +18,41 @@ stage) a horizontal wind velocity (it acts through the drag terms).
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
+from uavswarm.plants import PlantBase
 from uavswarm.vehicles import adapters
-from uavswarm.vehicles.vehicle_params import KD_POS, KP_POS, Vehicle, pack, vehicle
+from uavswarm.vehicles.vehicle_params import KD_POS, KP_POS, G, Vehicle, pack, vehicle
 
 Array = np.ndarray
 
 HEAD = 5  # [x, y, v_x, v_y, θ]
-STAGES = ("mission", "cruise", "cluster")
+COMMANDS = ("hybrid", "acceleration", "unicycle")
 
 
-def split_command(stage: str, u: Any, shape: tuple[int, int]) -> tuple[Array, Array, Array]:
-    """``(a (B,N,2), vw (B,N,2), cruise (B,) bool)`` of a stage's command."""
+def split_command(command: str, u: Any, shape: tuple[int, int]) -> tuple[Array, Array, Array]:
+    """``(a (B,N,2), vw (B,N,2), cruise (B,) bool)`` of a command of kind ``command``."""
     b, n = shape
-    if stage == "mission":
+    if command == "hybrid":
         a, vw, st = u
         return a, vw, np.asarray(st) == 0
-    if stage == "cruise":
+    if command == "acceleration":
         return u, np.zeros((b, n, 2)), np.ones(b, bool)
     return np.zeros((b, n, 2)), u, np.zeros(b, bool)
 
 
-def split_disturbance(stage: str, d: Array) -> tuple[Array, Array]:
+def split_disturbance(command: str, d: Array) -> tuple[Array, Array]:
     """``(external acceleration (B,N,2), wind velocity (B,N,2))`` from the channels."""
     zero = np.zeros((*d.shape[:-1], 2))
-    if stage == "mission":
+    if command == "hybrid":
         return d[..., :2], d[..., 2:4]
-    if stage == "cruise":
+    if command == "acceleration":
         return d[..., :2], zero
     return zero, d[..., :2]
 
@@ -69,57 +72,66 @@ def nn_distances(p3: Array) -> Array:
 
 
 @dataclass(frozen=True)
-class VehiclePlant:
-    """What the three plants share: stage, vehicle, altitude, inner rate, the advance loop."""
+class VehiclePlant(PlantBase):
+    """What the three plants share: command kind, vehicle, altitude, inner rate, the loop.
 
-    stage: str = "mission"
-    vehicle_name: str = "crazyflie"
+    ``command`` is the kind of command it takes (``hybrid`` for the mission, ``acceleration``
+    for the cruise stage, ``unicycle`` for the cluster stage; :meth:`for_command` switches)."""
+
+    command: str = "hybrid"
+    vehicle: str = "crazyflie"
     z0: float = 10.0
     inner_rate: float = 100.0
     n_rk4: int = 2
-    radius_override: float | None = None
+    radius: float | None = None
     heading_speed_min: float = 0.2
     drag_feedforward: bool = False
     dim: int = 2
-    has_velocity_state = True
-    velocity_slice = slice(2, 4)
-    heading_col = 4
-    veh: Vehicle = field(init=False, repr=False)
+    position_cols: ClassVar[slice] = slice(0, 2)
+    velocity_cols: ClassVar[slice] = slice(2, 4)
+    heading_col: ClassVar[int] = 4
+    veh: Vehicle = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "veh", vehicle(self.vehicle_name))
+        if self.command not in COMMANDS:
+            raise ValueError(f"command = {self.command!r}: allowed {', '.join(COMMANDS)}")
+        if self.dim != 2:
+            raise ValueError(f"plant {self.name!r} flies the planar swarm (dim = 2) at "
+                             "altitude plant.params.z0; dim = 3 is not available")
+        if self.inner_rate <= 0 or self.n_rk4 < 1:
+            raise ValueError("inner_rate must be > 0 [Hz] and n_rk4 >= 1")
+        try:
+            object.__setattr__(self, "veh", vehicle(self.vehicle))
+        except KeyError as e:
+            raise ValueError(f"vehicle: {e.args[0]}") from None
+        if self.radius is None:
+            object.__setattr__(self, "radius", self.veh.radius)
+
+    def for_command(self, command: str) -> VehiclePlant:
+        """This plant taking commands of kind ``command`` (the stage's)."""
+        return dataclasses.replace(self, command=command)
 
     @property
-    def n_d(self) -> int:
-        return 4 if self.stage == "mission" else 2
-
-    @property
-    def radius(self) -> float:
-        """Physical radius of one vehicle [m]; two collide below ``2 · radius``."""
-        return self.radius_override if self.radius_override is not None else self.veh.radius
-
-    def positions(self, x: Array) -> Array:
-        return x[..., :2]
-
-    def velocities(self, x: Array, u: Any = None) -> Array:
-        return x[..., 2:4]
-
-    def headings(self, x: Array) -> Array:
-        return x[..., 4]
+    def n_d(self) -> int:  # type: ignore[override]
+        return 4 if self.command == "hybrid" else 2
 
     def n_inner(self, Tc: float) -> int:
-        k = max(1, round(Tc * self.inner_rate))
-        return k
+        return max(1, round(Tc * self.inner_rate))
 
-    def substeps(self, x: Array, u: Any, d: Array, h: float, n_sub: int) -> Array:
-        return self.advance(x, u, d, h * n_sub)
+    def init(self, x0: Mapping[str, Array]) -> Array:
+        """At altitude ``z_0``, level, at rest vertically, with the horizontal velocity and
+        ``θ`` along it (the idealised mission plant's start)."""
+        v0 = x0["v"]
+        theta = (np.arctan2(v0[..., 1], v0[..., 0]) if self.command != "unicycle"
+                 else x0["theta"])
+        return self.init_state(x0["p"], v0, theta)
 
     # -- the loop: reference, inner step, collision check --------------------------------
     def advance(self, x: Array, u: Any, d: Array, Tc: float) -> Array:
         """One control period: ``n_inner`` steps of controller + held-command dynamics."""
         b, n, _ = x.shape
-        a, vw, cruise = split_command(self.stage, u, (b, n))
-        acc, wind = split_disturbance(self.stage, d)
+        a, vw, cruise = split_command(self.command, u, (b, n))
+        acc, wind = split_disturbance(self.command, d)
         k = self.n_inner(Tc)
         dt = Tc / k
         p0, v0, th0 = x[..., :2].copy(), x[..., 2:4].copy(), x[..., 4].copy()
@@ -147,10 +159,13 @@ class VehiclePlant:
 class RigidBodyPlant(VehiclePlant):
     """State handling of the rigid-body plants (``quad``, ``rotorpy``)."""
 
-    n_x = HEAD + 15 + 2
+    n_x: ClassVar[int] = HEAD + 15 + 2
+    extras: ClassVar[Mapping[str, str]] = {
+        "altitude": "m", "tilt": "rad", "body_rates": "rad/s", "rotor_speeds": "rad/s",
+        "motor_saturated": "1", "nn_distance_3d": "m"}
 
-    def init(self, p0: Array, v0: Array, theta0: Array) -> Array:
-        """At altitude ``z_0``, level, rotors at hover speed, with the horizontal velocity."""
+    def init_state(self, p0: Array, v0: Array, theta0: Array) -> Array:
+        """Rotors at hover speed, quaternion level."""
         b, n, _ = p0.shape
         x = np.zeros((b, n, self.n_x))
         x[..., :2], x[..., 2:4], x[..., 4] = p0, v0, theta0
@@ -175,20 +190,14 @@ class RigidBodyPlant(VehiclePlant):
     def positions3(self, body: Array) -> Array:
         return body[..., 0:3]
 
-    def record_extras(self, x: Array) -> dict[str, tuple[tuple[str, ...], Array, str, str]]:
-        """Recorded extras: ``{name: (trailing dims, values, units, long name)}``."""
+    def record_extras(self, x: Array, u: Any = None) -> dict[str, Array]:
+        """Altitude, tilt, body rates, rotor speeds, the saturated fraction of the last
+        period's inner steps and the smallest 3-D nearest-neighbour distance over it."""
         from uavswarm.vehicles.quad_dynamics import tilt
 
-        return {
-            "altitude": ((), x[..., 5], "m", "altitude z"),
-            "tilt": ((), tilt(x[..., 7:11]), "rad", "tilt of the body z axis"),
-            "body_rates": (("body_axis",), x[..., 11:14], "rad/s", "body rates ω"),
-            "rotor_speeds": (("rotor",), x[..., 14:18], "rad/s", "rotor speeds Ω"),
-            "motor_saturated": ((), x[..., -2], "1",
-                                "fraction of the period's inner steps with a clipped rotor"),
-            "nn_distance_3d": ((), x[..., -1], "m",
-                               "smallest 3-D nearest-neighbour distance over the period"),
-        }
+        return {"altitude": x[..., 5], "tilt": tilt(x[..., 7:11]), "body_rates": x[..., 11:14],
+                "rotor_speeds": x[..., 14:18], "motor_saturated": x[..., -2],
+                "nn_distance_3d": x[..., -1]}
 
 
 @dataclass(frozen=True)
@@ -293,16 +302,18 @@ class LaggedPlant(VehiclePlant):
     name: str = "lagged"
     tau: float | None = None
     drag: float | None = None
-    n_x = HEAD + 2 + 2
+    n_x: ClassVar[int] = HEAD + 2 + 2
+    extras: ClassVar[Mapping[str, str]] = {"tilt": "rad", "motor_saturated": "1",
+                                           "nn_distance_3d": "m"}
 
     def params(self) -> tuple[float, float]:
         from uavswarm.vehicles.lagged_fit import LAGGED_FIT
 
-        tau_f, c_f = LAGGED_FIT[self.vehicle_name]
+        tau_f, c_f = LAGGED_FIT[self.vehicle]
         return (self.tau if self.tau is not None else tau_f,
                 self.drag if self.drag is not None else c_f)
 
-    def init(self, p0: Array, v0: Array, theta0: Array) -> Array:
+    def init_state(self, p0: Array, v0: Array, theta0: Array) -> Array:
         b, n, _ = p0.shape
         x = np.zeros((b, n, self.n_x))
         x[..., :2], x[..., 2:4], x[..., 4] = p0, v0, theta0
@@ -318,7 +329,7 @@ class LaggedPlant(VehiclePlant):
         return out
 
     def positions3(self, body: Array) -> Array:
-        return np.concatenate([body[..., :2], np.full(body.shape[:-1] + (1,), self.z0)],
+        return np.concatenate([body[..., :2], np.full((*body.shape[:-1], 1), self.z0)],
                               axis=-1)
 
     def inner(self, body: Array, ref: Array, wind: Array, acc: Array, dt: float
@@ -339,16 +350,11 @@ class LaggedPlant(VehiclePlant):
         out[..., :2], out[..., 2:4], out[..., 5:7] = y[..., 0], y[..., 1], y[..., 2]
         return out, sat
 
-    def record_extras(self, x: Array) -> dict[str, tuple[tuple[str, ...], Array, str, str]]:
-        g = 9.81
-        return {
-            "tilt": ((), np.arctan(np.linalg.norm(x[..., 5:7], axis=-1) / g), "rad",
-                     "tilt that holds altitude at the lagged acceleration, atan(|a|/g)"),
-            "motor_saturated": ((), x[..., -2], "1", "fraction of the period's inner steps "
-                                "with |a_des| clipped to the vehicle's limit"),
-            "nn_distance_3d": ((), x[..., -1], "m",
-                               "smallest nearest-neighbour distance over the period"),
-        }
+    def record_extras(self, x: Array, u: Any = None) -> dict[str, Array]:
+        """Tilt that holds altitude at the lagged acceleration, ``atan(|a|/g)``; fraction of the
+        period's inner steps with ``a_des`` clipped; smallest neighbour distance over it."""
+        return {"tilt": np.arctan(np.linalg.norm(x[..., 5:7], axis=-1) / G),
+                "motor_saturated": x[..., -2], "nn_distance_3d": x[..., -1]}
 
 
 @lru_cache(maxsize=64)
@@ -368,3 +374,15 @@ def lagged_transition(tau: float, c_d: float, dt: float) -> tuple[Array, Array, 
 
 PLANT_CLASSES: dict[str, type[VehiclePlant]] = {"quad": QuadPlant, "rotorpy": RotorpyPlant,
                                                 "lagged": LaggedPlant}
+
+
+def make_vehicle_plant(name: str, dim: int = 2, n_sub: int = 4, **params: Any) -> VehiclePlant:
+    """Factory of the registry entries ``quad``, ``rotorpy``, ``lagged`` (``n_sub`` is not used:
+    these plants step at ``inner_rate``); ``params`` are the dataclass fields."""
+    cls = PLANT_CLASSES[name]
+    known = {f.name for f in dataclasses.fields(cls) if f.init and f.name not in ("name",)}
+    bad = sorted(set(params) - known)
+    if bad:
+        raise ValueError(f"unknown parameter(s) {', '.join(bad)}; allowed: "
+                         f"{', '.join(sorted(known - {'dim', 'command'}))}")
+    return cls(dim=dim, **params)
