@@ -231,29 +231,59 @@ def _inner_one(s: Array, ref: Array, wind: Array, acc: Array, P: Array, dt: floa
     return sat
 
 
-@njit(parallel=True, **_OPTS)
-def inner_step(S: Array, ref: Array, wind: Array, acc: Array, P: Array, dt: float, n_rk4: int,
-               out: Array, sat: Array) -> None:
-    """One inner step of ``M`` UAVs: ``S (M, 17)`` -> ``out (M, 17)``; ``ref (M, 11)``,
-    ``wind``/``acc`` ``(M, 3)``; ``sat[m]`` True where a rotor command was clipped."""
-    for m in prange(S.shape[0]):
+PARALLEL_UAVS = 256
+"""From this many UAVs (``B·N``) the kernels below run threaded; fewer pay more for the threads
+than they gain (0.5 ms per call for 5 UAVs on a loaded 2-core machine)."""
+
+
+@njit(**_OPTS)
+def _inner_serial(S, ref, wind, acc, P, dt, n_rk4, out, sat):
+    for m in range(S.shape[0]):
         sat[m] = _inner_one(S[m], ref[m], wind[m], acc[m], P, dt, n_rk4, out[m])
 
 
 @njit(parallel=True, **_OPTS)
+def _inner_parallel(S, ref, wind, acc, P, dt, n_rk4, out, sat):
+    for m in prange(S.shape[0]):
+        sat[m] = _inner_one(S[m], ref[m], wind[m], acc[m], P, dt, n_rk4, out[m])
+
+
+def inner_step(S: Array, ref: Array, wind: Array, acc: Array, P: Array, dt: float, n_rk4: int,
+               out: Array, sat: Array) -> None:
+    """One inner step of ``M`` UAVs: ``S (M, 17)`` -> ``out (M, 17)``; ``ref (M, 11)``,
+    ``wind``/``acc`` ``(M, 3)``; ``sat[m]`` True where a rotor command was clipped."""
+    fn = _inner_parallel if S.shape[0] >= PARALLEL_UAVS else _inner_serial
+    fn(S, ref, wind, acc, P, dt, n_rk4, out, sat)
+
+
+@njit(inline="always", **_OPTS)
+def _nn_one(p: Array, b: int, i: int) -> float:
+    best = np.inf
+    for j in range(p.shape[1]):
+        if j != i:
+            d2 = ((p[b, i, 0] - p[b, j, 0]) ** 2 + (p[b, i, 1] - p[b, j, 1]) ** 2
+                  + (p[b, i, 2] - p[b, j, 2]) ** 2)
+            best = min(best, d2)
+    return math.sqrt(best)
+
+
+@njit(**_OPTS)
+def _nn_serial(p, out):
+    for k in range(p.shape[0] * p.shape[1]):
+        out[k // p.shape[1], k % p.shape[1]] = _nn_one(p, k // p.shape[1], k % p.shape[1])
+
+
+@njit(parallel=True, **_OPTS)
+def _nn_parallel(p, out):
+    for k in prange(p.shape[0] * p.shape[1]):
+        out[k // p.shape[1], k % p.shape[1]] = _nn_one(p, k // p.shape[1], k % p.shape[1])
+
+
 def nn_distance(p: Array, out: Array) -> None:
     """Nearest-neighbour distance of every UAV of ``p (B, N, 3)`` within its batch member
     (all pairs; ``inf`` for a lone UAV)."""
-    nb, n, _ = p.shape
-    for k in prange(nb * n):
-        b, i = k // n, k % n
-        best = np.inf
-        for j in range(n):
-            if j != i:
-                d2 = ((p[b, i, 0] - p[b, j, 0]) ** 2 + (p[b, i, 1] - p[b, j, 1]) ** 2
-                      + (p[b, i, 2] - p[b, j, 2]) ** 2)
-                best = min(best, d2)
-        out[b, i] = math.sqrt(best)
+    fn = _nn_parallel if p.shape[0] * p.shape[1] >= PARALLEL_UAVS else _nn_serial
+    fn(p, out)
 
 
 def tilt(q: Array) -> Array:

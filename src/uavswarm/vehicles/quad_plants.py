@@ -207,6 +207,15 @@ class QuadPlant(RigidBodyPlant):
     name: str = "quad"
     aero: bool = True
 
+    @property
+    def packed(self) -> Array:
+        """The kernels' parameter vector (:func:`vehicle_params.pack`), computed once."""
+        p = self.__dict__.get("_packed")
+        if p is None:
+            p = pack(self.veh, self.aero)
+            object.__setattr__(self, "_packed", p)
+        return p
+
     def inner(self, body: Array, ref: Array, wind: Array, acc: Array, dt: float
               ) -> tuple[Array, Array]:
         from uavswarm.vehicles.quad_dynamics import inner_step
@@ -220,7 +229,7 @@ class QuadPlant(RigidBodyPlant):
         a3 = np.zeros((m, 3))
         a3[:, :2] = acc.reshape(m, 2)
         inner_step(np.ascontiguousarray(body.reshape(m, 17)), np.ascontiguousarray(
-            ref.reshape(m, -1)), w3, a3, pack(self.veh, self.aero), dt, self.n_rk4, out, sat)
+            ref.reshape(m, -1)), w3, a3, self.packed, dt, self.n_rk4, out, sat)
         return out.reshape(b, n, 17), sat.reshape(b, n)
 
 
