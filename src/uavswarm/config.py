@@ -141,6 +141,9 @@ class CruiseConfig(Strict):
     zeta: float = Field(1.0, gt=0, description="governor damping ratio ζ")
     a_ref_fraction: float = Field(0.5, gt=0, le=1, description="governor acceleration limit "
                                   "as a fraction of a_max")
+    governor_error_scale: float = Field(
+        0.0, ge=0, description="tracking-error governor (option, ours; 0 = off): reference "
+        "cruise speed v_cruise / (1 + |p - p_r| / scale) [m]")
     variant: Literal["equilibrium", "C2"] = Field(
         "equilibrium", description="equilibrium controller, or variant C2 (docs/theory.md)")
 
@@ -187,6 +190,9 @@ class ClusterConfig(Strict):
     theta_rate: Literal["previous", "analytic"] = Field(
         "previous", description="θ̇_r from the previous sample, or analytic")
     force_deadband: float = Field(1e-3, ge=0, description="|F| below which ω = 0 [m/s²]")
+    v_rate_max: float = Field(math.inf, gt=0, description="rate-limited hand-off (option, ours;"
+                              " inf = off): slew limit of the speed command, starting from the "
+                              "UAV's speed at the switch [m/s²]")
 
 
 class ApfConfig(Strict):

@@ -366,7 +366,11 @@ def _run_mission(cfg: Scenario, mission: Mission, plant: Plant, field: PairField
         for i, (leg, ctrl) in enumerate(zip(legs, ctrls, strict=True)):
             entering = go & (new_stage == i)
             if np.any(entering) and hasattr(ctrl, "reset"):
-                cs[leg.name] = ctrl.reset(cs[leg.name], entering)
+                if getattr(ctrl, "wants_speed", False):  # starts from the UAVs' speeds
+                    speed = np.linalg.norm(plant.velocities(x[entering]), axis=-1)
+                    cs[leg.name] = ctrl.reset(cs[leg.name], entering, speed)
+                else:
+                    cs[leg.name] = ctrl.reset(cs[leg.name], entering)
         return x, cs
 
     def step(cs: dict, t: float, x: Array, view: View | None = None) -> tuple[Any, dict, dict]:

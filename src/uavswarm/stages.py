@@ -77,7 +77,8 @@ def cruise_controller(cfg: Scenario, field: PairField) -> CruiseController:
                             c=c.c, law=c.law, law_params=c.law_kwargs(), a_max=c.a_max,
                             v_cruise=c.v_cruise, omega_f=c.omega_f, zeta=c.zeta,
                             a_ref_fraction=c.a_ref_fraction,
-                            variant=c.variant, Tc=cfg.time.Tc)
+                            variant=c.variant, Tc=cfg.time.Tc,
+                            governor_error_scale=c.governor_error_scale)
 
 
 def cluster_controller(cfg: Scenario, field: PairField) -> ClusterController:
@@ -86,7 +87,7 @@ def cluster_controller(cfg: Scenario, field: PairField) -> ClusterController:
                              k_a=cfg.field.k_a, k=c.k, k_omega=c.k_omega, v_max=c.v_max,
                              omega_max=c.omega_max, v_nonneg=c.v_nonneg, form=c.form,
                              theta_rate=c.theta_rate, force_deadband=c.force_deadband,
-                             d_s=cfg.field.d_s, Tc=cfg.time.Tc)
+                             d_s=cfg.field.d_s, Tc=cfg.time.Tc, v_rate_max=c.v_rate_max)
 
 
 def apf_controller(cfg: Scenario, field: PairField) -> ApfController:

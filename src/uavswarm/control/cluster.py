@@ -87,6 +87,7 @@ class ClusterController:
     force_deadband: float = 1e-3
     d_s: float = 0.3
     Tc: float = 0.05
+    v_rate_max: float = np.inf
 
     with_view = with_sensed_field  # the controller on a limited view of its neighbours
 
@@ -95,11 +96,32 @@ class ClusterController:
         return {"theta_r": np.zeros(b_n), "valid": np.zeros(b_n, dtype=bool),
                 "v": np.zeros(b_n)}
 
-    def reset(self, state: dict[str, Array], members: Array) -> dict[str, Array]:
-        """Forget the previous bearing of batch ``members`` (used at the stage hand-off)."""
+    def reset(self, state: dict[str, Array], members: Array, speed: Array | None = None
+              ) -> dict[str, Array]:
+        """Forget the previous bearing of batch ``members`` (used at the stage hand-off); with
+        ``speed`` (their UAVs' speeds, ``(n_members, N)``) the slew-limited speed command starts
+        from it."""
         valid = state["valid"].copy()
         valid[members] = False
-        return {**state, "valid": valid}
+        out = {**state, "valid": valid}
+        if speed is not None:
+            v = state["v"].copy()
+            v[members] = speed
+            out["v"] = v
+        return out
+
+    @property
+    def wants_speed(self) -> bool:
+        """True when the hand-off must pass the UAVs' speeds to :meth:`reset` (slew limit on)."""
+        return bool(np.isfinite(self.v_rate_max))
+
+    def slew(self, v: Array, v_prev: Array) -> Array:
+        """Rate-limited hand-off (*ours*, option, off at ``v_rate_max = inf``): the speed
+        command moves at most ``v_rate_max T_c`` per sample, ``v_prev ± v_rate_max T_c``."""
+        if not np.isfinite(self.v_rate_max):
+            return v
+        dv = self.v_rate_max * self.Tc
+        return np.clip(v, v_prev - dv, v_prev + dv)
 
     def _force(self, p: Array) -> Array:
         f_rep = self.field.repulsion(p)
@@ -114,7 +136,8 @@ class ClusterController:
         """One control sample: returns ``((v, ω), new_state, signals)``."""
         if self.form == "G":
             return self._step_g(state, p, theta)
-        if self.form == "P" and self.theta_rate == "previous" and self.field.is_large(p):
+        if (self.form == "P" and self.theta_rate == "previous" and self.field.is_large(p)
+                and not np.isfinite(self.v_rate_max)):
             return self._step_p_fused(state, p, theta)
         force = self._force(p)
         fnorm = np.linalg.norm(force, axis=-1)
@@ -131,6 +154,7 @@ class ClusterController:
         th_dot = np.where(active, th_dot, 0.0)
         omega = np.where(active, angle_law(alpha_r, th_dot, self.k_omega), 0.0)
         v, omega = clip_unicycle(v, omega, self.v_max, self.omega_max, self.v_nonneg)
+        v = self.slew(v, state["v"])
         new = {"theta_r": theta_r, "valid": active, "v": v}
         signals = {"force": force, "alpha_r": alpha_r, "v_cmd": v, "omega_cmd": omega}
         return np.stack([v, omega], axis=-1), new, signals

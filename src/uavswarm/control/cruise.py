@@ -44,6 +44,16 @@ def governor_acceleration(p_d: Array, p_r: Array, v_r: Array, omega_f: float, ze
     return saturate_norm(2.0 * zeta * omega_f * (v_des - v_r), a_ref_max)
 
 
+def governor_speed(v_cruise: float, e: Array, e_scale: float) -> float | Array:
+    """Tracking-error governor (*ours*, option, off at ``e_scale = 0``): the cruise speed of
+    each UAV's reference shrinks as its tracking error grows,
+    ``v_cruise / (1 + |p - p_r| / e_scale)`` (``(..., 1)``), so a vehicle that cannot keep up
+    (drag, thrust limits) is not left ever further behind."""
+    if e_scale <= 0:
+        return v_cruise
+    return v_cruise / (1.0 + np.linalg.norm(e, axis=-1, keepdims=True) / e_scale)
+
+
 def sliding_variable(e: Array, e_dot: Array, c: float) -> Array:
     """Sliding surface, Eqs. (19)/(31), reconstructed [R-high]: ``s = c e + ė`` (per axis)."""
     return c * e + e_dot
@@ -100,6 +110,7 @@ class CruiseController:
     variant: str = "equilibrium"  # or "C2"
     mass: float = 1.0
     Tc: float = 0.05
+    governor_error_scale: float = 0.0
 
     with_view = with_sensed_field  # the controller on a limited view of its neighbours
 
@@ -116,7 +127,8 @@ class CruiseController:
         else:
             p_d = equilibrium_reference(self.p_o, f_rep * self.mass, self.k_a)
         p_r, v_r = state["p_r"], state["v_r"]
-        a_r = governor_acceleration(p_d, p_r, v_r, self.omega_f, self.zeta, self.v_cruise,
+        v_cruise = governor_speed(self.v_cruise, p - p_r, self.governor_error_scale)
+        a_r = governor_acceleration(p_d, p_r, v_r, self.omega_f, self.zeta, v_cruise,
                                     self.a_ref_fraction * self.a_max)
         e, e_dot = p - p_r, v - v_r
         s = sliding_variable(e, e_dot, self.c)
