@@ -493,6 +493,30 @@ def _register_subcommands() -> None:
     app.command("figures")(figures_cmd)
     app.command("compare")(compare_cmd)
     app.command("robustness")(robustness_cmd)
+    app.command("realism")(realism_cmd)
+
+
+def realism_cmd(
+    out: Annotated[Path, typer.Option(help="results directory")] = Path("realism"),
+    seeds: Annotated[int, typer.Option(min=2, help="paired seeds")] = 30,
+    n_agents: Annotated[int, typer.Option(min=2, help="UAVs per swarm")] = 10,
+    option_seeds: Annotated[int | None, typer.Option(min=2, help="seeds of the option runs "
+                                                     "(default: --seeds)")] = None,
+    cruise_duration: Annotated[float, typer.Option(min=4.0, help="cruise-stage runs [s]")]
+    = 40.0,
+) -> None:
+    """Claims 1 and 4 on the quad plant vs the point mass, and the real-vehicle effects
+    (realism.json, realism.md, realism-signals.png; see docs/realism.md)."""
+    from uavswarm.vehicles.realism import main as realism_main
+
+    if out.exists() and not out.is_dir():
+        fail(f"--out {str(out)!r} is a file; give a directory")
+    out.mkdir(parents=True, exist_ok=True)
+    argv = ["--out", str(out), "--seeds", str(seeds), "--n-agents", str(n_agents),
+            "--cruise-duration", str(cruise_duration)]
+    if option_seeds is not None:
+        argv += ["--option-seeds", str(option_seeds)]
+    realism_main(argv)
 
 
 _register_subcommands()

@@ -4,7 +4,7 @@
     python -m uavswarm.vehicles.realism --out DIR [--seeds 30] [--n-agents 10]
     uavswarm realism --out DIR ...                                  (the same)
 
-writes ``DIR/realism.json`` (every number), ``DIR/realism.md`` (the tables, verdicts computed
+writes (each by rename) ``DIR/realism.json`` (every number), ``DIR/realism.md`` (the tables, verdicts computed
 from the numbers) and ``DIR/realism-signals.png`` (command and ``s`` of one UAV, point mass vs
 quadrotor, same seed).  Runs: the cruise stage alone (``paper-cruise``, ``cruise_duration`` s,
 tail = second half) for CL-RCO and the exponential law on both plants (claim 1); the paper
@@ -23,6 +23,7 @@ import numpy as np
 from uavswarm import metrics as M
 from uavswarm.config import load_scenario
 from uavswarm.figures import THRESHOLDS, mean_ci, paired, wilson
+from uavswarm.io import atomic_write_text
 from uavswarm.mission import run_scenario
 from uavswarm.summary import summarize
 
@@ -301,9 +302,11 @@ def main(argv: list[str] | None = None) -> None:
     a = ap.parse_args(argv)
     a.out.mkdir(parents=True, exist_ok=True)
     s = run_study(a.seeds, a.n_agents, a.cruise_duration, a.option_seeds)
-    (a.out / "realism.json").write_text(json.dumps(_jsonable(s), indent=1) + "\n")
-    (a.out / "realism.md").write_text(render(s))
-    plot_signals(s, a.out / "realism-signals.png")
+    atomic_write_text(a.out / "realism.json", json.dumps(_jsonable(s), indent=1) + "\n")
+    atomic_write_text(a.out / "realism.md", render(s))
+    tmp = a.out / ".realism-signals.partial.png"
+    plot_signals(s, tmp)
+    tmp.replace(a.out / "realism-signals.png")
     print(render(s))
 
 
