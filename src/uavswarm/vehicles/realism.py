@@ -4,11 +4,12 @@
     python -m uavswarm.vehicles.realism --out DIR [--seeds 30] [--n-agents 10]
     uavswarm realism --out DIR ...                                  (the same)
 
-writes (each by rename) ``DIR/realism.json`` (every number), ``DIR/realism.md`` (the tables, verdicts computed
-from the numbers) and ``DIR/realism-signals.png`` (command and ``s`` of one UAV, point mass vs
-quadrotor, same seed).  Runs: the cruise stage alone (``paper-cruise``, ``cruise_duration`` s,
-tail = second half) for CL-RCO and the exponential law on both plants (claim 1); the paper
-mission (150 s) on both plants (claim 4 and the effects), then on ``quad`` with each option.
+writes (each by rename) ``DIR/realism.json`` (every number), ``DIR/realism.md`` (the
+tables, verdicts computed from the numbers) and ``DIR/realism-signals.png`` (command and ``s``
+of one UAV, point mass vs quadrotor, same seed).  Runs: the cruise stage alone
+(``paper-cruise``, ``cruise_duration`` s, tail = second half) for CL-RCO and the exponential
+law on both plants (claim 1); the paper mission (150 s) on both plants (claim 4 and the
+effects), then on ``quad`` with each option.
 """
 
 from __future__ import annotations
