@@ -206,3 +206,18 @@ def test_cli_run_writes_the_extras(tmp_path, plant, duration):
         if plant != "lagged":
             assert ds["rotor_speeds"].shape[-1] == 4
             assert ds["altitude"].attrs["units"] == "m"
+
+
+@pytest.mark.slow
+def test_realism_study_tiny(tmp_path):
+    """``uavswarm.vehicles.realism`` end to end on a tiny case: files, tables, verdicts."""
+    from uavswarm.vehicles import realism
+
+    realism.main(["--out", str(tmp_path), "--seeds", "2", "--n-agents", "3",
+                  "--cruise-duration", "6"])
+    md = (tmp_path / "realism.md").read_text()
+    assert "claim 1: verdict" in md and "claim 4: verdict" in md
+    s = json.loads((tmp_path / "realism.json").read_text())
+    assert set(s["options"]) == set(realism.OPTIONS)
+    assert s["claim4"]["quad"]["collision_free"]["n"] == 2
+    assert (tmp_path / "realism-signals.png").stat().st_size > 0
