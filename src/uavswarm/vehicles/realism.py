@@ -136,6 +136,8 @@ def claim1(cr: dict[str, dict[str, Any]]) -> dict[str, Any]:
         slow_ok = reached == n and reach["hi"] <= th["claim1_reach_slowdown"] * reach_exp["mean"]
         row = {"tv_ratio": tv, "band_ratio": band, "reaching_diff": reach,
                "reach_exp": reach_exp, "reached_both": reached, "n": n,
+               "reached_exp": int(np.sum(np.isfinite(ex["reaching_time"]))),
+               "reached_clrco": int(np.sum(np.isfinite(cl["reaching_time"]))),
                "min_distance": mean_ci(np.minimum(ex["min_distance"], cl["min_distance"])),
                "collision_free": wilson(int(np.sum((ex["collision_samples"] == 0)
                                                    & (cl["collision_samples"] == 0))), n)}
@@ -200,6 +202,11 @@ def _ci(r: dict[str, float]) -> str:
     return f"{_g(r['mean'])} [{_g(r['lo'])}, {_g(r['hi'])}]"
 
 
+def _esc(label: str) -> str:
+    """A table label with its ``|`` (absolute values) escaped for Markdown."""
+    return label.replace("|", "\\|")
+
+
 def _m(a: Array) -> str:
     return _ci(mean_ci(a))
 
@@ -218,8 +225,9 @@ def render(s: dict[str, Any]) -> str:
         ("claim 1: TV(rotor speeds) ratio", "—", _ci(c1[q]["rotor_tv_ratio"])),
         ("claim 1: reaching CL-RCO − exp. [s]", _ci(c1[pm]["reaching_diff"]),
          _ci(c1[q]["reaching_diff"])),
-        ("claim 1: seeds where both laws reach the band",
-         f"{c1[pm]['reached_both']} of {c1[pm]['n']}", f"{c1[q]['reached_both']} of {c1[q]['n']}"),
+        ("claim 1: seeds reaching the band, exp. / CL-RCO",
+         f"{c1[pm]['reached_exp']} / {c1[pm]['reached_clrco']} of {c1[pm]['n']}",
+         f"{c1[q]['reached_exp']} / {c1[q]['reached_clrco']} of {c1[q]['n']}"),
         ("claim 1: min distance [m]", _ci(c1[pm]["min_distance"]), _ci(c1[q]["min_distance"])),
         ("claim 1: verdict", c1[pm]["verdict"], c1[q]["verdict"]),
         ("claim 4: collision-free seeds (2-D d_s; quad also 3-D at 100 Hz)",
@@ -232,7 +240,7 @@ def render(s: dict[str, Any]) -> str:
         ("claim 4: min distance [m]", _ci(c4[pm]["min_distance"]), _ci(c4[q]["min_distance"])),
         ("claim 4: verdict", c4[pm]["verdict"], c4[q]["verdict"]),
     ]
-    lines += [f"| {a} | {b} | {c} |" for a, b, c in rows]
+    lines += [f"| {_esc(a)} | {b} | {c} |" for a, b, c in rows]
     ms, opts = s["mission"], s["options"]
     cols = ["point mass", "quad", *opts]
     data = [ms[pm], ms[q], *opts.values()]
@@ -258,7 +266,7 @@ def render(s: dict[str, Any]) -> str:
                      f"{len(d['cruise_reaching_time'])}" for d in data]
         else:
             cells = [_m(d[k]) if k in d else "—" for d in data]
-        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+        lines.append(f"| {_esc(label)} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 
@@ -291,6 +299,19 @@ def _jsonable(x: Any) -> Any:
     if isinstance(x, float | np.floating):
         return None if not np.isfinite(x) else float(x)
     return x
+
+
+def _nan(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {k: _nan(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return np.array([np.nan if v is None else v for v in x], dtype=float)
+    return np.nan if x is None else x
+
+
+def load(path: Path) -> dict[str, Any]:
+    """A ``realism.json`` back as :func:`run_study`'s dict (arrays, NaN for null)."""
+    return _nan(json.loads(Path(path).read_text()))
 
 
 def main(argv: list[str] | None = None) -> None:
