@@ -221,3 +221,25 @@ def test_realism_study_tiny(tmp_path):
     assert set(s["options"]) == set(realism.OPTIONS)
     assert s["claim4"]["quad"]["collision_free"]["n"] == 2
     assert (tmp_path / "realism-signals.png").stat().st_size > 0
+
+
+def test_rate_limited_handoff_slews_the_speed_command():
+    """``cluster.v_rate_max``: from the switch on, the speed command moves at most
+    ``v_rate_max · T_c`` per sample, starting near the UAVs' speed at the switch."""
+    cfg = load_scenario(preset="paper-mission", overrides=[
+        "n_agents=3", "time.duration=24", "cluster.v_rate_max=1.0"])
+    run = run_scenario(cfg)
+    v = run.result.signals["v_cmd"][0]
+    k = np.flatnonzero(np.isfinite(v[:, 0]))
+    assert k.size > 10
+    assert np.max(np.abs(np.diff(v[k], axis=0))) <= 1.0 * cfg.time.Tc + 1e-12
+    speed = np.linalg.norm(run.result.x[0, k[0], :, 2:4], axis=-1)  # at the switch
+    assert np.all(np.abs(v[k[0]] - speed) <= 1.0 * cfg.time.Tc + 1e-9)
+
+
+def test_tracking_error_governor_speed():
+    from uavswarm.control.cruise import governor_speed
+
+    assert governor_speed(10.0, np.ones((2, 3, 2)), 0.0) == 10.0
+    e = np.array([[[3.0, 4.0]]])
+    np.testing.assert_allclose(governor_speed(10.0, e, 5.0), [[[5.0]]])
