@@ -11,8 +11,9 @@ from uavswarm import fields, kernels
 
 SRC = Path(uavswarm.__file__).resolve().parent
 CORE = ["fields", "reaching", "models", "plants", "pairs", "metrics", "metrics_series",
-        "stability", "registry",
-        "sensing", "faults", "resilience",
+        "stability", "registry", "sensing", "faults", "resilience",
+        "vehicles.quad_dynamics", "vehicles.vehicle_params",
+        "vehicles.adapters", "vehicles.quad_plants", "vehicles.lagged_fit",
         *[f"{pkg}.{p.stem}" for pkg in ("control", "kernels") for p in (SRC / pkg).glob("*.py")]]
 FORBIDDEN = {"engine", "mission", "config", "io", "summary", "sweep", "sweep_cli", "cli",
              "compare", "compare_cli", "figures", "figures_cli", "plugins", "viz",
