@@ -33,6 +33,8 @@ from uavswarm.vehicles.vehicle_params import KD_POS, KP_POS, G, Vehicle, pack, v
 Array = np.ndarray
 
 HEAD = 5  # [x, y, v_x, v_y, θ]
+NO_NEIGHBOUR = 1e300
+"""``d_nn`` of a UAV without neighbours (the state must stay finite for the engine's check)."""
 COMMANDS = ("hybrid", "acceleration", "unicycle")
 
 
@@ -137,14 +139,15 @@ class VehiclePlant(PlantBase):
         p0, v0, th0 = x[..., :2].copy(), x[..., 2:4].copy(), x[..., 4].copy()
         body = self.body_of(x)
         sat = np.zeros((b, n))
-        d_nn = np.full((b, n), np.inf)
+        d_nn = np.full((b, n), NO_NEIGHBOUR)
         for j in range(k):
             ref = adapters.mission_flat_output(p0, v0, th0, a, vw, cruise, j * dt, self.z0)
             if self.drag_feedforward:
                 ref[..., 6:8] += self.veh.hover_drag_rate * ref[..., 3:5]
             body, s = self.inner(body, ref, wind, acc, dt)
             sat += s
-            d_nn = np.minimum(d_nn, nn_distances(self.positions3(body)))
+            d_nn = np.minimum(d_nn, np.minimum(nn_distances(self.positions3(body)),
+                                               NO_NEIGHBOUR))
         out = self.state_of(body, x)
         speed_cmd = np.where(cruise[:, None], 1.0, vw[..., 0])
         th_virtual = np.where(cruise[:, None], th0, th0 + vw[..., 1] * Tc)
@@ -172,7 +175,7 @@ class RigidBodyPlant(VehiclePlant):
         x[..., 5] = self.z0
         x[..., 10] = 1.0
         x[..., 14:18] = self.veh.hover_speed
-        x[..., -1] = np.inf
+        x[..., -1] = NO_NEIGHBOUR
         return x
 
     def body_of(self, x: Array) -> Array:
@@ -326,7 +329,7 @@ class LaggedPlant(VehiclePlant):
         b, n, _ = p0.shape
         x = np.zeros((b, n, self.n_x))
         x[..., :2], x[..., 2:4], x[..., 4] = p0, v0, theta0
-        x[..., -1] = np.inf
+        x[..., -1] = NO_NEIGHBOUR
         return x
 
     def body_of(self, x: Array) -> Array:
