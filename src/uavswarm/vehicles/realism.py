@@ -23,9 +23,10 @@ import numpy as np
 
 from uavswarm import metrics as M
 from uavswarm.config import load_scenario
-from uavswarm.figures import THRESHOLDS, mean_ci, paired, wilson
 from uavswarm.io import atomic_write_text
 from uavswarm.mission import run_scenario
+from uavswarm.results.verdicts import THRESHOLDS
+from uavswarm.stats import mean_ci, paired, wilson
 from uavswarm.summary import summarize
 
 Array = np.ndarray
