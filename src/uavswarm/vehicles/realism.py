@@ -25,7 +25,7 @@ from uavswarm import metrics as M
 from uavswarm.config import load_scenario
 from uavswarm.io import atomic_write_text
 from uavswarm.mission import run_scenario
-from uavswarm.results.verdicts import THRESHOLDS
+from uavswarm.results.verdicts import THRESHOLDS, mission_passes
 from uavswarm.stats import mean_ci, paired, wilson
 from uavswarm.summary import summarize
 
@@ -97,6 +97,7 @@ def mission_case(plant: str, seeds: list[int], n: int, extra: list[str]) -> dict
     e = np.where(cruise, res.x[..., :2] - res.signals["p_ref"], np.nan)
     out: dict[str, Any] = {k: col[k] for k in (
         "switch_time", "min_distance", "collision_samples", "final_max_radius", "osc_ptp_mean",
+        "osc_detrended_rms_mean",
         "final_C_bar", "settling_time", "cruise_reaching_time", "cruise_band",
         "cruise_tv_rate", "cruise_zero_crossing_rate", "cruise_hf_ratio", "cruise_hf_power")}
     out["governor_lag_max"] = np.nanmax(np.linalg.norm(e, axis=-1), axis=(-1, -2))
@@ -153,17 +154,27 @@ def claim1(cr: dict[str, dict[str, Any]]) -> dict[str, Any]:
 
 
 def claim4(ms: dict[str, Any], cluster_radius: float = 10.0) -> dict[str, Any]:
+    """Claim 4 with the point mass's criterion (:func:`results.verdicts.mission_passes`: no
+    sample below ``d_s``, inside the cluster radius, settled-window oscillation about the trend
+    below ``claim4_osc_rms``); on a quadrotor plant the 3-D inner-rate check must pass too."""
     n = len(ms["min_distance"])
-    nocol = int(np.sum(ms["collision_samples"] == 0))
+    col = np.asarray(ms["collision_samples"], float)
     if "collision_samples_3d" in ms:
-        nocol = int(np.sum((ms["collision_samples"] == 0) & (ms["collision_samples_3d"] == 0)))
-    inside = int(np.sum(ms["final_max_radius"] <= cluster_radius))
-    calm = int(np.sum(ms["osc_ptp_mean"] < THRESHOLDS["claim4_osc_ptp"]))
-    ok = nocol == n and inside == n and calm == n
+        col = col + np.asarray(ms["collision_samples_3d"], float)
+    passes = mission_passes(col, ms["final_max_radius"], ms["osc_detrended_rms_mean"],
+                            cluster_radius)
+    nocol = int(np.sum(col == 0))
+    inside = int(np.sum(np.asarray(ms["final_max_radius"]) <= cluster_radius))
+    with np.errstate(invalid="ignore"):
+        calm = int(np.sum(np.asarray(ms["osc_detrended_rms_mean"])
+                          < THRESHOLDS["claim4_osc_rms"]))
+    ok = int(passes.sum()) == n
     return {"verdict": "holds" if ok else "holds only in part" if nocol == n else
             "does not hold", "collision_free": wilson(nocol, n), "clustered": wilson(inside, n),
-            "calm": wilson(calm, n), "min_distance": mean_ci(ms["min_distance"]),
-            "osc_ptp": mean_ci(ms["osc_ptp_mean"]), "switch_time": mean_ci(ms["switch_time"])}
+            "calm": wilson(calm, n), "passes": wilson(int(passes.sum()), n),
+            "min_distance": mean_ci(ms["min_distance"]), "osc_ptp": mean_ci(ms["osc_ptp_mean"]),
+            "osc_rms": mean_ci(ms["osc_detrended_rms_mean"]),
+            "switch_time": mean_ci(ms["switch_time"])}
 
 
 def run_study(seeds: int = 30, n_agents: int = 10, cruise_duration: float = 40.0,
@@ -237,6 +248,11 @@ def render(s: dict[str, Any]) -> str:
         ("claim 4: inside the 10 m cluster radius",
          f"{c4[pm]['clustered']['k']} of {c4[pm]['clustered']['n']}",
          f"{c4[q]['clustered']['k']} of {c4[q]['clustered']['n']}"),
+        (f"claim 4: settled, oscillation RMS about the trend < {THRESHOLDS['claim4_osc_rms']} m",
+         f"{c4[pm]['calm']['k']} of {c4[pm]['calm']['n']}",
+         f"{c4[q]['calm']['k']} of {c4[q]['calm']['n']}"),
+        ("claim 4: oscillation RMS about the trend [m]", _ci(c4[pm]["osc_rms"]),
+         _ci(c4[q]["osc_rms"])),
         ("claim 4: post-settling peak-to-peak [m]", _ci(c4[pm]["osc_ptp"]), _ci(c4[q]["osc_ptp"])),
         ("claim 4: min distance [m]", _ci(c4[pm]["min_distance"]), _ci(c4[q]["min_distance"])),
         ("claim 4: verdict", c4[pm]["verdict"], c4[q]["verdict"]),
