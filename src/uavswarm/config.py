@@ -190,7 +190,8 @@ class ClusterConfig(Strict):
     theta_rate: Literal["previous", "analytic"] = Field(
         "previous", description="θ̇_r from the previous sample, or analytic")
     force_deadband: float = Field(1e-3, ge=0, description="|F| below which ω = 0 [m/s²]")
-    v_rate_max: float = Field(math.inf, gt=0, description="rate-limited hand-off (option, ours;"
+    v_rate_max: float = Field(math.inf, gt=0, allow_inf_nan=True,
+                              description="rate-limited hand-off (option, ours;"
                               " inf = off): slew limit of the speed command, starting from the "
                               "UAV's speed at the switch [m/s²]")
 
