@@ -213,14 +213,42 @@ def test_realism_study_tiny(tmp_path):
     """``uavswarm.vehicles.realism`` end to end on a tiny case: files, tables, verdicts."""
     from uavswarm.vehicles import realism
 
+    docs = tmp_path / "docs"
+    docs.mkdir()
+    (docs / "results.md").write_text("# Results\n\nbody\n")
     realism.main(["--out", str(tmp_path), "--seeds", "2", "--n-agents", "3",
-                  "--cruise-duration", "6"])
+                  "--cruise-duration", "6", "--docs", str(docs)])
     md = (tmp_path / "realism.md").read_text()
     assert "claim 1: verdict" in md and "claim 4: verdict" in md
+    page = (docs / "results.md").read_text()
+    assert page.startswith("# Results\n\nbody\n") and "<!-- realism:end -->" in page
     s = json.loads((tmp_path / "realism.json").read_text())
     assert set(s["options"]) == set(realism.OPTIONS)
     assert s["claim4"]["quad"]["collision_free"]["n"] == 2
     assert (tmp_path / "realism-signals.png").stat().st_size > 0
+
+
+def _fake_study(tv: float, band: float, verdict: str) -> dict:
+    ci = lambda m: {"mean": m, "lo": 0.9 * m, "hi": 1.1 * m}  # noqa: E731
+    c1 = {"tv_ratio": ci(tv), "band_ratio": ci(band), "rotor_tv_ratio": ci(tv),
+          "reached_exp": 3, "reached_clrco": 5, "n": 5, "verdict": verdict}
+    return {"claim1": {"mission_hybrid": c1, "quad": c1},
+            "claim4": {"mission_hybrid": {"verdict": "holds"}, "quad": {"verdict": verdict}},
+            "drag": {"drag_at_v_cruise": 2.0, "reaching_eps": 1.0}}
+
+
+def test_realism_sentences_follow_the_numbers():
+    """The realism section's directions and verdicts are read off the study: the opposite
+    effect flips the sentence."""
+    from uavswarm.vehicles.realism import words
+
+    good = words(_fake_study(0.05, 0.5, "holds"))
+    bad = words(_fake_study(20.0, 3.0, "does not hold"))
+    assert "CL-RCO cuts the total variation of the command (0.05×" in good
+    assert "CL-RCO raises the total variation of the command (20×" in bad
+    assert "cuts the band" in good and "raises the band" in bad
+    assert "claim 4 holds on the point mass and does not hold on the quadrotor" in bad
+    assert "in 3 of 5 seeds, CL-RCO in 5" in good
 
 
 def test_rate_limited_handoff_slews_the_speed_command():

@@ -504,6 +504,8 @@ def realism_cmd(
                                                      "(default: --seeds)")] = None,
     cruise_duration: Annotated[float, typer.Option(min=4.0, help="cruise-stage runs [s]")]
     = 40.0,
+    docs: Annotated[Path | None, typer.Option(help="also write the section into "
+                                              "DOCS/results.md (between its markers)")] = None,
 ) -> None:
     """Claims 1 and 4 on the quad plant vs the point mass, and the real-vehicle effects
     (realism.json, realism.md, realism-signals.png; see docs/realism.md)."""
@@ -516,6 +518,10 @@ def realism_cmd(
             "--cruise-duration", str(cruise_duration)]
     if option_seeds is not None:
         argv += ["--option-seeds", str(option_seeds)]
+    if docs is not None:
+        if not docs.is_dir():
+            fail(f"--docs {str(docs)!r} is not a directory")
+        argv += ["--docs", str(docs)]
     realism_main(argv)
 
 

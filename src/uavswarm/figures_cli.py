@@ -30,6 +30,10 @@ def figures_cmd(
                     ] = None,
     plugin: Annotated[list[str] | None, typer.Option(
         "--plugin", help="import MODULE first, here and on every worker, repeatable")] = None,
+    realism: Annotated[bool, typer.Option("--realism", help="also run claims 1 and 4 on the "
+                                          "quadrotor plant (`uavswarm realism`, --seeds paired "
+                                          "seeds; --quick: 4) into OUT/realism and, with "
+                                          "--docs, its section of DOCS/results.md")] = False,
 ) -> None:
     """Run the paper-reproduction experiments (Figs. 4-5, Table 2, Proposition 1, cruise,
     cluster, mission, Monte-Carlo and regime maps) and write OUT/summary.json."""
@@ -55,6 +59,15 @@ def figures_cmd(
         write_docs(out, docs)
     for k, c in s["claims"].items():
         console.print(f"claim {k}: [bold]{c['verdict']}[/]")
+    if realism:
+        from uavswarm.vehicles import realism as R
+
+        rs = R.run_study(4 if quick else seeds, 5 if quick else 10, 10.0 if quick else 40.0,
+                         progress=lambda m: console.print(m, markup=False))
+        R.write(rs, out / "realism", command + " (realism section)", docs)
+        for plant in R.PLANTS:
+            console.print(f"on {R.LABEL[plant]}: claim 1 {rs['claim1'][plant]['verdict']}, "
+                          f"claim 4 {rs['claim4'][plant]['verdict']}", markup=False)
     console.print(f"wrote {out / 'summary.json'} in {s['meta']['elapsed_s']} s", markup=False)
 
 
