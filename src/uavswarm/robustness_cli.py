@@ -11,7 +11,10 @@ from typing import Annotated
 
 import typer
 
+from uavswarm.errors import App, fail, guarded, run_app
 
+
+@guarded
 def robustness_cmd(
     out: Annotated[Path, typer.Option("--out", help="output directory (robustness.md, "
                                       "robustness.json)")],
@@ -33,11 +36,9 @@ def robustness_cmd(
 
     console = Console(stderr=True)
     if out.exists() and not out.is_dir():
-        console.print(f"[red]error:[/] --out {str(out)!r} is a file; give a directory")
-        raise typer.Exit(2)
+        fail(f"--out {str(out)!r} is a file; give a directory")
     if docs is not None and not docs.is_dir():
-        console.print(f"[red]error:[/] --docs {str(docs)!r} is not a directory")
-        raise typer.Exit(2)
+        fail(f"--docs {str(docs)!r} is not a directory")
     prof = RB.Profile.quick() if quick else replace(RB.Profile(), seeds=seeds)
     command = "uavswarm robustness " + shlex.join(
         ["--out", str(out)] + (["--quick"] if quick else [])
@@ -56,13 +57,13 @@ def robustness_cmd(
         (docs / "robustness.md").write_text(
             "# Robustness\n\nThe same section as in `results.md`, from the same run.\n\n"
             + text.split("\n", 1)[1])
-    console.print(f"wrote {out / 'robustness.md'} in {res['elapsed_s']} s")
+    console.print(f"wrote {out / 'robustness.md'} in {res['elapsed_s']} s", markup=False)
 
 
 def main() -> None:
-    app = typer.Typer(add_completion=False, pretty_exceptions_enable=False)
+    app = App(add_completion=False, pretty_exceptions_enable=False)
     app.command()(robustness_cmd)
-    app()
+    run_app(app)
 
 
 if __name__ == "__main__":
