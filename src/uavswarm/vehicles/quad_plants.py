@@ -19,6 +19,7 @@ stage) a horizontal wind velocity (it acts through the drag terms).
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -95,6 +96,19 @@ class VehiclePlant(PlantBase):
     veh: Vehicle = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
+        for name, kind in (("z0", float), ("inner_rate", float), ("heading_speed_min", float),
+                           ("radius", float), ("n_rk4", int), ("dim", int)):
+            v = getattr(self, name)
+            if v is None and name == "radius":
+                continue
+            ok = (isinstance(v, int | float) and not isinstance(v, bool)
+                  and (kind is float or isinstance(v, int)) and math.isfinite(v))
+            if not ok:
+                raise ValueError(f"{name} = {v!r}: must be a finite "
+                                 f"{'number' if kind is float else 'integer'}")
+        if not isinstance(self.drag_feedforward, bool):
+            raise ValueError(f"drag_feedforward = {self.drag_feedforward!r}: must be true or "
+                             "false")
         if self.command not in COMMANDS:
             raise ValueError(f"command = {self.command!r}: allowed {', '.join(COMMANDS)}")
         if self.dim != 2:
