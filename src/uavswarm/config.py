@@ -321,6 +321,36 @@ def _stage_entry(name: str) -> Any:
     return stages[name]
 
 
+class RLConfig(Strict):
+    """The reinforcement-learning environment (``uavswarm.rl``): what each agent senses and the
+    reward terms (``uavswarm run`` ignores this section)."""
+
+    k_neighbours: int = Field(8, ge=0, description="neighbours in each agent's observation K "
+                              "(nearest first; padded and masked)")
+    sensing_range: float | None = Field(None, gt=0, description="sensing range of the "
+                                        "neighbour observation [m] (default: field.d0)")
+    reward: dict[str, float] = Field(
+        default_factory=lambda: {"progress": 1.0, "compactness": 1.0, "collision": 10.0,
+                                 "effort": 0.01, "chatter": 0.01},
+        description="reward weights by term (uavswarm.rl.rewards: progress, compactness, "
+        "collision, effort, chatter, or a registered name)")
+    terminate_on_collision: bool = Field(True, description="end the episode when two UAVs "
+                                         "come closer than field.d_s")
+
+    @field_validator("reward")
+    @classmethod
+    def _known_terms(cls, v: dict[str, float]) -> dict[str, float]:
+        from uavswarm.rl.rewards import reward_terms
+
+        for name, w in v.items():
+            if name not in reward_terms:
+                raise ValueError(f"unknown reward term {name!r}; allowed: "
+                                 f"{', '.join(reward_terms.names())}")
+            if not math.isfinite(w):
+                raise ValueError(f"weight of {name!r} must be finite, got {w}")
+        return v
+
+
 class Scenario(Strict):
     """A whole scenario."""
 
@@ -347,6 +377,7 @@ class Scenario(Strict):
     faults: FaultsConfig = Field(default_factory=FaultsConfig)
     metrics: MetricsConfig = Field(default_factory=MetricsConfig)
     output: OutputConfig = Field(default_factory=OutputConfig)
+    rl: RLConfig = Field(default_factory=RLConfig)
 
     @field_validator("stage")
     @classmethod

@@ -1,0 +1,351 @@
+"""Many swarms at once: the batched RL environment (NumPy arrays, batch first, no PettingZoo).
+
+:class:`SwarmVectorEnv` steps ``B`` swarms of ``N`` agents of one scenario on the plants, pair
+field and disturbances of :func:`uavswarm.mission.run_scenario`, one control period per step:
+the command is held while the plant takes ``time.n_sub`` RK4 substeps, and the sample-time
+events (gusts, the cruise -> cluster hand-off, position-sensor noise) happen in the same order as
+in :func:`uavswarm.engine.simulate`, each member drawing from its own seeded streams.  So a
+policy that issues the commands of the scenario's controller reproduces ``uavswarm run``.
+
+Actions ``(B, N, n_u)``, clipped to the box :attr:`action_low` .. :attr:`action_high`:
+
+* ``cruise`` (double integrators): the acceleration ``a (dim)``, ``|a_k| ≤ cruise.a_max``;
+* ``cluster`` (unicycles): ``(v, ω)`` within ``cluster.v_max`` (``v ≥ 0`` with
+  ``cluster.v_nonneg``) and ``cluster.omega_max``;
+* ``mission``: ``(a_x, a_y, v, ω)``; a swarm in its cruise stage moves by ``a`` and ignores
+  ``(v, ω)``, in its cluster stage the reverse.  The hand-off happens when every UAV is within
+  ``mission.r_switch`` of ``p_O`` (the ``radius`` rule; the ``sliding`` rules need the
+  controller's sliding variable, which is no part of the task).
+
+Observations: :mod:`uavswarm.rl.observations`.  Rewards: :mod:`uavswarm.rl.rewards`.
+An episode ends (``terminated``) on a collision (two UAVs closer than ``field.d_s``, unless
+``rl.terminate_on_collision = false``) or a non-finite state, and is truncated after
+``time.duration``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from uavswarm import metrics as M
+from uavswarm.config import ConfigError, Scenario
+from uavswarm.control.cluster import heading_vector
+from uavswarm.engine import apply_gust
+from uavswarm.mission import (
+    MissionPlant,
+    _gusts,
+    disturbance_of,
+    initial_conditions,
+    pair_field_of,
+    seed_streams,
+)
+from uavswarm.models import DoubleIntegrator, Unicycle
+from uavswarm.rl.observations import Layout, observe, pair_distances
+from uavswarm.rl.rewards import Transition, total_reward
+
+Array = np.ndarray
+
+STAGES = ("cruise", "cluster", "mission")
+"""The scenario stages with an RL environment (the paper's task)."""
+
+
+def check_scenario(cfg: Scenario) -> None:
+    """Raise :class:`ConfigError` for a scenario the environment cannot run."""
+    if cfg.stage not in STAGES:
+        raise ConfigError(f"stage = {cfg.stage!r}: the RL environment runs the paper's task; "
+                          f"use stage = {', '.join(map(repr, STAGES))}")
+    if cfg.stage == "mission" and cfg.mission.switch != "radius":
+        raise ConfigError(f"mission.switch = {cfg.mission.switch!r}: the RL environment hands "
+                          "over by position only; use mission.switch = 'radius'")
+
+
+def action_box(cfg: Scenario) -> tuple[Array, Array]:
+    """``(low, high)`` of one agent's command (see the module docstring)."""
+    a = cfg.cruise.a_max
+    c = cfg.cluster
+    acc = (np.full(cfg.dim, -a), np.full(cfg.dim, a))
+    uni = (np.array([0.0 if c.v_nonneg else -c.v_max, -c.omega_max]),
+           np.array([c.v_max, c.omega_max]))
+    if cfg.stage == "cruise":
+        return acc
+    if cfg.stage == "cluster":
+        return uni
+    return np.concatenate([acc[0], uni[0]]), np.concatenate([acc[1], uni[1]])
+
+
+@dataclass
+class Episode:
+    """The samples of the current episodes (every control sample), ``(B, T, ...)``."""
+
+    t: Array
+    x: Array
+    min_distance: Array
+    v_cmd: Array | None
+    stage: Array | None
+    switch_time: Array
+    seeds: list[int]
+
+
+class SwarmVectorEnv:
+    """``num_envs`` swarms of the scenario ``cfg`` stepped together.
+
+    ``reset(seed)`` seeds member ``m`` with ``seed + m`` -- the seeds of ``uavswarm run --seeds
+    num_envs`` -- and a later ``reset()`` goes on with the next unused seeds.  With
+    ``autoreset``, a member whose episode ended starts a new one (next unused seed) inside
+    :meth:`step`, whose ``info["final_observation"]`` then holds the last observation of the
+    ended one.  With ``record``, every sample of the current episodes is kept
+    (:meth:`episode`)."""
+
+    def __init__(self, cfg: Scenario, num_envs: int = 1, *, autoreset: bool = False,
+                 record: bool = False) -> None:
+        check_scenario(cfg)
+        if num_envs < 1:
+            raise ValueError(f"num_envs = {num_envs}: need at least 1")
+        self.cfg = cfg
+        self.num_envs = num_envs
+        self.n_agents = cfg.n_agents
+        self.dim = cfg.dim
+        self.autoreset = autoreset
+        self.record = record
+        self.p_o = np.asarray(cfg.field.p_o, float)
+        self.field = pair_field_of(cfg)
+        self.disturbance = disturbance_of(cfg, cfg.stage)
+        self.gusts = sorted(_gusts(cfg), key=lambda g: g.t)
+        stage = cfg.stage
+        self.plant: Any = {"cruise": DoubleIntegrator(cfg.dim), "cluster": Unicycle(),
+                           "mission": MissionPlant()}[stage]
+        self.layout = Layout(cfg.dim, cfg.rl.k_neighbours, heading=stage != "cruise",
+                             stage=stage == "mission")
+        self.sensing_range = (cfg.rl.sensing_range if cfg.rl.sensing_range is not None
+                              else cfg.field.d0)
+        self.action_low, self.action_high = action_box(cfg)
+        self.action_scale = np.maximum(np.abs(self.action_low), np.abs(self.action_high))
+        self.obs_low, self.obs_high = self.layout.bounds()
+        self.reward_weights = dict(cfg.rl.reward)
+        self.Tc, self.n_sub, self.n_steps = cfg.time.Tc, cfg.time.n_sub, cfg.n_steps
+        n_d = self.plant.n_d
+        wind = self.disturbance.wind
+        self.d_const = np.broadcast_to(np.zeros(n_d) if wind is None else np.asarray(wind, float),
+                                       (num_envs, cfg.n_agents, n_d))
+        self.noise_std = np.broadcast_to(
+            np.asarray(self.disturbance.input_noise_std, float), (n_d,))
+        self._next_seed = cfg.seed
+        self._episode: list[tuple[Array, Array, Array | None, Array]] = []
+        self.x: Array | None = None
+
+    # ------------------------------------------------------------------ sizes
+    @property
+    def obs_size(self) -> int:
+        return self.layout.size
+
+    @property
+    def action_size(self) -> int:
+        return self.action_low.size
+
+    # ------------------------------------------------------------------ reset
+    def reset(self, seed: int | None = None) -> tuple[Array, dict[str, Any]]:
+        """Start every member's episode; returns ``(obs (B, N, obs_size), info)``."""
+        b, n = self.num_envs, self.n_agents
+        if seed is not None:
+            self._next_seed = int(seed)
+        n_x = {"cruise": 2 * self.dim, "cluster": 3, "mission": 5}[self.cfg.stage]
+        self.x = np.empty((b, n, n_x))
+        self.k = np.zeros(b, dtype=int)
+        self.stage = np.zeros(b, dtype=int)
+        self.gust_i = np.zeros(b, dtype=int)
+        self.u_prev = np.zeros((b, n, self.action_size))
+        self.v_cmd = np.zeros((b, n))
+        self.switch_time = np.full(b, np.nan)
+        self.seeds = np.zeros(b, dtype=np.int64)
+        self.rngs: list[np.random.Generator | None] = [None] * b
+        self.p_meas = np.empty((b, n, self.dim))
+        self.min_distance = np.empty(b)
+        self._start(np.arange(b))
+        obs = self._observe()
+        if self.record:
+            self._episode = [self._snapshot()]
+        return obs, self._info(np.zeros(b, bool), np.zeros(b, bool))
+
+    def _start(self, members: Array) -> None:
+        """Draw new episodes for ``members`` from the next unused seeds and sample them."""
+        noisy = self.disturbance.is_random
+        for m in members:
+            s = self._next_seed
+            self._next_seed += 1
+            init, dist = seed_streams(s, noisy)
+            ic = initial_conditions(self.cfg, init)
+            p, v = ic["p"], ic["v"]
+            if self.cfg.stage == "cruise":
+                self.x[m] = np.concatenate([p, v], axis=-1)
+            elif self.cfg.stage == "cluster":
+                self.x[m] = np.concatenate([p, ic["theta"][:, None]], axis=-1)
+            else:  # the hybrid plant starts with the heading of the velocity
+                self.x[m] = np.concatenate([p, v, np.arctan2(v[:, 1], v[:, 0])[:, None]],
+                                           axis=-1)
+            self.seeds[m], self.rngs[m] = s, dist
+            self.k[m] = self.stage[m] = self.gust_i[m] = 0
+            self.u_prev[m] = 0.0
+            self.v_cmd[m] = 0.0
+            self.switch_time[m] = np.nan
+        self._sample(members)
+
+    # ------------------------------------------------------------------ sample-time events
+    def _sample(self, members: Array) -> None:
+        """Gusts due, the stage hand-off, the minimum distance and the measured positions of
+        ``members`` at their current sample (the order of :func:`uavswarm.engine.simulate`)."""
+        t = self.k * self.Tc
+        if self.gusts:
+            for m in members:
+                while (self.gust_i[m] < len(self.gusts)
+                       and self.gusts[self.gust_i[m]].t <= t[m] + 1e-12):
+                    self.x[m:m + 1] = apply_gust(self.plant, self.x[m:m + 1],
+                                                 self.gusts[self.gust_i[m]], self.dim)
+                    self.gust_i[m] += 1
+        if self.cfg.stage == "mission":
+            self._hand_off(members, t)
+        pos = self.plant.positions(self.x)
+        self._d_true = pair_distances(pos)
+        self.nearest = (self._d_true.min(axis=-1) if self._d_true is not None
+                        else M.nearest_neighbour_distance(pos))
+        bad = ~np.isfinite(pos).all(axis=(-1, -2))
+        dmin = (self.nearest.min(axis=-1) if self.n_agents > 1 else np.full(len(pos), np.inf))
+        self.min_distance[members] = np.where(bad, np.nan, dmin)[members]
+        std = self.disturbance.position_noise_std
+        if std > 0:
+            for m in members:
+                self.p_meas[m] = pos[m] + std * self.rngs[m].standard_normal(
+                    (self.n_agents, self.dim))
+        else:
+            self.p_meas[members] = pos[members]
+
+    def _hand_off(self, members: Array, t: Array) -> None:
+        """Members whose UAVs are all within ``r_switch`` of ``p_O`` switch to the cluster
+        stage with ``θ = atan2(v_y, v_x)`` (towards ``p_O`` when at rest)."""
+        sel = np.zeros(self.num_envs, bool)
+        sel[members] = True
+        dist = np.linalg.norm(self.x[..., :2] - self.p_o, axis=-1)
+        go = sel & (self.stage == 0) & np.all(dist <= self.cfg.r_switch, axis=-1)
+        if not np.any(go):
+            return
+        v = self.x[go][..., 2:4]
+        speed = np.linalg.norm(v, axis=-1)
+        rel = self.p_o - self.x[go][..., :2]
+        self.x[go, :, 4] = np.where(speed > 1e-9, np.arctan2(v[..., 1], v[..., 0]),
+                                    np.arctan2(rel[..., 1], rel[..., 0]))
+        self.stage[go] = 1
+        self.switch_time[go] = t[go]
+
+    # ------------------------------------------------------------------ observation
+    def velocities(self) -> Array:
+        """Velocities ``(B, N, dim)``: the double-integrator state, or ``v_cmd h(θ)`` of the
+        command being held on a unicycle."""
+        x = self.x
+        if self.cfg.stage == "cruise":
+            return x[..., self.dim:]
+        if self.cfg.stage == "cluster":
+            return self.v_cmd[..., None] * heading_vector(x[..., 2])
+        uni = self.v_cmd[..., None] * heading_vector(x[..., 4])
+        return np.where((self.stage == 0)[:, None, None], x[..., 2:4], uni)
+
+    def headings(self) -> Array | None:
+        """Headings ``(B, N)``: the unicycle's ``θ``; in the cruise stage of a mission the
+        direction of the velocity."""
+        x = self.x
+        if self.cfg.stage == "cluster":
+            return x[..., 2]
+        if self.cfg.stage == "mission":
+            return np.where((self.stage == 0)[:, None], np.arctan2(x[..., 3], x[..., 2]),
+                            x[..., 4])
+        return None
+
+    def _observe(self) -> Array:
+        d = self._d_true if self.disturbance.position_noise_std == 0 else None
+        obs = observe(self.layout, self.p_meas, self.velocities(), self.p_o,
+                      self.sensing_range, self.headings(), self.stage, d)
+        return np.nan_to_num(obs, nan=0.0, posinf=0.0, neginf=0.0)
+
+    # ------------------------------------------------------------------ step
+    def _command(self, a: Array) -> Any:
+        if self.cfg.stage == "mission":
+            return a[..., :2], a[..., 2:4], self.stage.copy()
+        return a
+
+    def _normalised(self, a: Array) -> Array:
+        """The applied command over each channel's largest magnitude; a mission's unused
+        channels (``(v, ω)`` in cruise, ``a`` in cluster) are 0."""
+        u = a / self.action_scale
+        if self.cfg.stage == "mission":
+            cruise = (self.stage == 0)[:, None, None]
+            u = np.where(cruise, np.concatenate([u[..., :2], 0 * u[..., 2:]], -1),
+                         np.concatenate([0 * u[..., :2], u[..., 2:]], -1))
+        return u
+
+    def step(self, actions: Array) -> tuple[Array, Array, Array, Array, dict[str, Any]]:
+        """Apply ``actions (B, N, n_u)`` for one control period; returns ``(obs, reward (B, N),
+        terminated (B,), truncated (B,), info)``."""
+        if self.x is None:
+            raise RuntimeError("call reset() before step()")
+        b, n = self.num_envs, self.n_agents
+        a = np.clip(np.asarray(actions, dtype=float).reshape(b, n, self.action_size),
+                    self.action_low, self.action_high)
+        u_n = self._normalised(a)
+        d = self.d_const
+        if np.any(self.noise_std > 0):
+            d = d + self.noise_std * np.stack([r.standard_normal((n, self.plant.n_d))
+                                               for r in self.rngs])
+        p_before = self.plant.positions(self.x).copy()
+        with np.errstate(all="ignore"):
+            self.x = self.plant.substeps(self.x, self._command(a), d, self.Tc / self.n_sub,
+                                         self.n_sub)
+        if self.cfg.stage == "cluster":
+            self.v_cmd = a[..., 0].copy()
+        elif self.cfg.stage == "mission":
+            self.v_cmd = a[..., 2].copy()
+        self.k += 1
+        everyone = np.arange(b)
+        self._sample(everyone)
+        nonfinite = ~np.isfinite(self.x).all(axis=(-1, -2))
+        tr = Transition(p_before, self.plant.positions(self.x), self.p_o, u_n, self.u_prev,
+                        self.nearest, self.cfg.field.d_s)
+        reward, parts = total_reward(tr, self.reward_weights)
+        self.u_prev = u_n
+        collided = self.min_distance < self.cfg.field.d_s
+        terminated = nonfinite | (collided & self.cfg.rl.terminate_on_collision)
+        truncated = (self.k >= self.n_steps) & ~terminated
+        obs = self._observe()
+        if self.record:
+            self._episode.append(self._snapshot())
+        info = self._info(collided, nonfinite)
+        info["reward_terms"] = parts
+        done = terminated | truncated
+        if self.autoreset and np.any(done):
+            info["final_observation"] = obs
+            info["final_seeds"] = self.seeds.copy()
+            self._start(np.flatnonzero(done))
+            obs = self._observe()
+        return obs, reward, terminated, truncated, info
+
+    def _info(self, collided: Array, nonfinite: Array) -> dict[str, Any]:
+        return {"t": self.k * self.Tc, "stage": self.stage.copy(),
+                "min_distance": self.min_distance.copy(), "collided": collided,
+                "nonfinite": nonfinite, "seeds": self.seeds.copy()}
+
+    # ------------------------------------------------------------------ record
+    def _snapshot(self) -> tuple[Array, Array, Array | None, Array]:
+        v_cmd = None if self.cfg.stage == "cruise" else self.v_cmd.copy()
+        return self.x.copy(), self.min_distance.copy(), v_cmd, self.stage.copy()
+
+    def episode(self) -> Episode:
+        """Every sample of the current episodes (needs ``record=True``, no autoreset)."""
+        if not self.record:
+            raise RuntimeError("make the environment with record=True to keep its samples")
+        x, dmin, v_cmd, stage = zip(*self._episode, strict=True)
+        t = np.arange(len(x)) * self.Tc
+        return Episode(t=t, x=np.stack(x, 1), min_distance=np.stack(dmin, 1),
+                       v_cmd=None if v_cmd[0] is None else np.stack(v_cmd, 1),
+                       stage=np.stack(stage, 1) if self.cfg.stage == "mission" else None,
+                       switch_time=self.switch_time.copy(),
+                       seeds=[int(s) for s in self.seeds])
