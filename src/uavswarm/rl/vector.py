@@ -26,12 +26,19 @@ An episode ends (``terminated``) on a collision (two UAVs closer than ``field.d_
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from uavswarm import metrics as M
-from uavswarm.config import ConfigError, Scenario
+from uavswarm.config import (
+    ConfigError,
+    Scenario,
+    apply_overrides,
+    build_scenario,
+    load_scenario,
+)
 from uavswarm.control.cluster import heading_vector
 from uavswarm.engine import apply_gust
 from uavswarm.mission import (
@@ -50,6 +57,19 @@ Array = np.ndarray
 
 STAGES = ("cruise", "cluster", "mission")
 """The scenario stages with an RL environment (the paper's task)."""
+
+
+def scenario_from(cfg: Scenario | str | Path | None = None, preset: str | None = None,
+                  overrides: list[str] | None = None) -> Scenario:
+    """A scenario given as an object, a TOML path or a preset name, with ``key=value``
+    overrides -- validated as by ``uavswarm run`` (a bad key is a one-line
+    :class:`ConfigError`)."""
+    if isinstance(cfg, Scenario):
+        if not overrides:
+            return cfg
+        return build_scenario(apply_overrides(cfg.model_dump(), overrides),
+                              f"scenario {cfg.name!r} with overrides")
+    return load_scenario(cfg, preset, overrides or [])
 
 
 def check_scenario(cfg: Scenario) -> None:
