@@ -8,7 +8,7 @@ same step (the episode is the swarm's), so ``agents`` is emptied at once.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from gymnasium import spaces
@@ -56,7 +56,8 @@ class SwarmParallelEnv(ParallelEnv):
     ``uavswarm run --set``).  ``render_mode="rgb_array"`` keeps the episode and draws its paths.
     """
 
-    metadata = {"name": "uavswarm_v0", "render_modes": ["rgb_array"], "is_parallelizable": True}
+    metadata: ClassVar[dict[str, Any]] = {"name": "uavswarm_v0", "render_modes": ["rgb_array"],
+                                          "is_parallelizable": True}
 
     def __init__(self, cfg: Scenario | str | Path | None = None, *, preset: str | None = None,
                  overrides: list[str] | None = None, render_mode: str | None = None) -> None:
