@@ -166,6 +166,27 @@ def test_observation_holds_k_nearest_within_range_padded_and_masked():
     assert np.all((obs >= lo) & (obs <= hi))
 
 
+@pytest.mark.parametrize("dim, n, k", [(2, 7, 3), (2, 7, 9), (3, 12, 5), (2, 1, 2)])
+def test_compiled_sensing_equals_the_numpy_reference_bit_for_bit(dim, n, k):
+    from uavswarm import metrics as M
+    from uavswarm.fields import pair_geometry
+    from uavswarm.rl.kernels import sense
+    from uavswarm.rl.observations import neighbour_rows
+
+    rng = np.random.default_rng(dim * n + k)
+    p = rng.uniform(-10, 10, (3, n, dim))
+    p[1, 1 % n] = p[1, 0] + 1.0  # an exact tie at the same distance from agent 0
+    p[1, 2 % n] = p[1, 0] - 1.0
+    v = rng.normal(size=(3, n, dim))
+    rows, near, per = np.empty((3, n, k, 2 * dim + 1)), np.empty((3, n)), np.empty((3, n))
+    sense(p, v, 9.0, k, rows, near, per)
+    assert np.array_equal(rows, neighbour_rows(p, v, k, 9.0))
+    assert np.array_equal(near, pair_geometry(p)[1].min(axis=-1))  # the allpairs backend's
+    assert np.allclose(near, M.nearest_neighbour_distance(p), rtol=1e-15)
+    if n > 1:
+        assert np.allclose(0.5 * per.sum(-1), M.pair_distance_sum(p), rtol=1e-13)
+
+
 def test_large_swarms_take_the_kd_tree_path_with_the_same_neighbours():
     p = np.random.default_rng(2).uniform(0, 200, (1, 300, 2))
     idx, dist = nearest_within(p, 6, 12.0)

@@ -5,7 +5,7 @@ Layout of one agent's observation vector (``dim`` spatial axes, ``K`` neighbours
 ``[p_i - p_O (dim), v_i (dim), (cos θ_i, sin θ_i) if the plant has a heading, stage if the task
 has two stages, then K blocks (p_j - p_i (dim), v_j - v_i (dim), mask)]``
 
-Neighbours are the agents within the sensing range ``r``, nearest first (ties by index); the
+Neighbours are the agents within the sensing range ``r``, nearest first (equal distances by index); the
 rows past the last neighbour are zero with mask 0.  All functions are pure and batch-first.
 """
 
@@ -89,7 +89,13 @@ def nearest_within(p: Array, k: int, r: float, d: Array | None = None) -> tuple[
         return idx, dist
     if n <= DENSE_NEIGHBOURS_MAX_N:
         d = pair_distances(p) if d is None else d
-        order = np.argsort(d, axis=-1, kind="stable")[..., :k_eff]
+        if k_eff < n - 1:  # the k smallest first, then sorted (by distance, then index)
+            part = np.argpartition(d, k_eff - 1, axis=-1)[..., :k_eff]
+            dpart = np.take_along_axis(d, part, axis=-1)
+            key = np.lexsort((part, dpart), axis=-1)
+            order = np.take_along_axis(part, key, axis=-1)
+        else:
+            order = np.argsort(d, axis=-1, kind="stable")[..., :k_eff]
         dk = np.take_along_axis(d, order, axis=-1)
     else:
         order = np.empty((b, n, k_eff), dtype=np.int64)
@@ -109,24 +115,34 @@ def pair_distances(p: Array) -> Array | None:
     return pair_geometry(p)[1] if p.shape[-2] <= DENSE_NEIGHBOURS_MAX_N else None
 
 
+def neighbour_rows(p: Array, v: Array, k: int, r: float, d: Array | None = None) -> Array:
+    """The neighbour blocks ``(B, N, K, 2·dim + 1)``: ``(p_j - p_i, v_j - v_i, 1)`` of the
+    ``K`` nearest ``j`` within ``r``, zero rows past the last (the NumPy reference of
+    :func:`uavswarm.rl.kernels.sense`; ``d`` as in :func:`nearest_within`)."""
+    b, n, _ = p.shape
+    idx, _ = nearest_within(p, k, r, d)
+    valid = idx >= 0
+    safe = np.where(valid, idx, 0).reshape(b, n * k, 1)
+    pj = np.take_along_axis(p, safe, axis=1).reshape(b, n, k, -1)
+    vj = np.take_along_axis(v, safe, axis=1).reshape(b, n, k, -1)
+    dp = np.where(valid[..., None], pj - p[:, :, None, :], 0.0)
+    dv = np.where(valid[..., None], vj - v[:, :, None, :], 0.0)
+    return np.concatenate([dp, dv, valid[..., None].astype(float)], axis=-1)
+
+
 def observe(layout: Layout, p: Array, v: Array, p_o: Array, r: float,
             heading: Array | None = None, stage: Array | None = None,
-            d: Array | None = None) -> Array:
+            rows: Array | None = None) -> Array:
     """Observations ``(B, N, layout.size)`` of positions ``p`` and velocities ``v``
-    ``(B, N, dim)``, headings ``(B, N)`` and stages ``(B,)`` (``d``: see
-    :func:`nearest_within`)."""
+    ``(B, N, dim)``, headings ``(B, N)`` and stages ``(B,)``; ``rows``: the neighbour blocks
+    where already at hand (default: :func:`neighbour_rows`)."""
     b, n, _ = p.shape
-    idx, _ = nearest_within(p, layout.k, r, d)
-    valid = idx >= 0
-    safe = np.where(valid, idx, 0)
-    rows = np.arange(b)[:, None, None]
-    dp = np.where(valid[..., None], p[rows, safe] - p[:, :, None, :], 0.0)
-    dv = np.where(valid[..., None], v[rows, safe] - v[:, :, None, :], 0.0)
+    if rows is None:
+        rows = neighbour_rows(p, v, layout.k, r)
     parts = [p - p_o, v]
     if layout.heading:
         parts.append(np.stack([np.cos(heading), np.sin(heading)], axis=-1))
     if layout.stage:
         parts.append(np.broadcast_to(np.asarray(stage, float)[:, None, None], (b, n, 1)))
-    nb = np.concatenate([dp, dv, valid[..., None].astype(float)], axis=-1)
-    parts.append(nb.reshape(b, n, layout.k * layout.per_neighbour))
+    parts.append(rows.reshape(b, n, layout.k * layout.per_neighbour))
     return np.concatenate(parts, axis=-1)

@@ -27,7 +27,9 @@ class Transition:
     ``u``, ``u_prev``: the commands applied over ``[t_k, t_{k+1})`` and the period before,
     divided by each channel's largest magnitude in the action box (so they lie in
     ``[-1, 1]``; channels a stage does not use are 0);
-    ``nearest``: each agent's nearest-neighbour distance at ``t_{k+1}`` (``inf`` alone)."""
+    ``nearest``: each agent's nearest-neighbour distance at ``t_{k+1}`` (``inf`` alone);
+    ``pair_sum``: ``Σ_{i<j} d_ij`` at ``t_{k+1}`` per swarm ``(B,)``, where the environment has
+    it."""
 
     p: Array
     p_next: Array
@@ -36,6 +38,7 @@ class Transition:
     u_prev: Array
     nearest: Array
     d_s: float
+    pair_sum: Array | None = None
 
 
 RewardTerm = Callable[[Transition], Array]
@@ -53,7 +56,13 @@ def progress(tr: Transition) -> Array:
 def compactness(tr: Transition) -> Array:
     """Swarm compactness at ``t_{k+1}`` [1/m]: the normalised clustering metric
     ``C̄ = 1 / mean_{i<j} d_ij``, shared by every agent of a swarm (0 for a single UAV)."""
-    c_bar = np.nan_to_num(M.clustering_metric_mean(tr.p_next), nan=0.0, posinf=0.0)
+    n = tr.p.shape[-2]
+    if tr.pair_sum is None or n < 2:
+        c_bar = M.clustering_metric_mean(tr.p_next)
+    else:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            c_bar = 0.5 * n * (n - 1) / tr.pair_sum
+    c_bar = np.nan_to_num(c_bar, nan=0.0, posinf=0.0)
     return np.broadcast_to(c_bar[..., None], tr.p.shape[:-1]).copy()
 
 

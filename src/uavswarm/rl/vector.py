@@ -50,10 +50,14 @@ from uavswarm.mission import (
     seed_streams,
 )
 from uavswarm.models import DoubleIntegrator, Unicycle
-from uavswarm.rl.observations import Layout, observe, pair_distances
+from uavswarm.rl.observations import Layout, neighbour_rows, observe
 from uavswarm.rl.rewards import Transition, total_reward
 
 Array = np.ndarray
+
+COMPILED_SENSING_MAX_N = 2048
+"""Up to this many agents per swarm the neighbour rows come from one compiled all-pairs pass
+(:func:`uavswarm.rl.kernels.sense`); above, from a k-d tree per swarm."""
 
 STAGES = ("cruise", "cluster", "mission")
 """The scenario stages with an RL environment (the paper's task)."""
@@ -227,12 +231,6 @@ class SwarmVectorEnv:
         if self.cfg.stage == "mission":
             self._hand_off(members, t)
         pos = self.plant.positions(self.x)
-        self._d_true = pair_distances(pos)
-        self.nearest = (self._d_true.min(axis=-1) if self._d_true is not None
-                        else M.nearest_neighbour_distance(pos))
-        bad = ~np.isfinite(pos).all(axis=(-1, -2))
-        dmin = (self.nearest.min(axis=-1) if self.n_agents > 1 else np.full(len(pos), np.inf))
-        self.min_distance[members] = np.where(bad, np.nan, dmin)[members]
         std = self.disturbance.position_noise_std
         if std > 0:
             for m in members:
@@ -240,6 +238,31 @@ class SwarmVectorEnv:
                     (self.n_agents, self.dim))
         else:
             self.p_meas[members] = pos[members]
+        self._sense(pos)
+        bad = ~np.isfinite(pos).all(axis=(-1, -2))
+        dmin = self.nearest.min(axis=-1) if self.n_agents > 1 else np.full(len(pos), np.inf)
+        self.min_distance[members] = np.where(bad, np.nan, dmin)[members]
+
+    def _sense(self, pos: Array) -> None:
+        """The neighbour rows of the measured positions, and the nearest-neighbour distances
+        and pair-distance sums of the true ones (compiled up to
+        :data:`COMPILED_SENSING_MAX_N` agents)."""
+        b, n, dim = pos.shape
+        k, r = self.layout.k, self.sensing_range
+        v = np.ascontiguousarray(self.velocities())
+        if n > COMPILED_SENSING_MAX_N:
+            self.rows = neighbour_rows(self.p_meas, v, k, r)
+            self.nearest = M.nearest_neighbour_distance(pos)
+            self.pair_sum = None
+            return
+        from uavswarm.rl.kernels import sense
+
+        self.rows = np.empty((b, n, k, 2 * dim + 1))
+        self.nearest, per_agent = np.empty((b, n)), np.empty((b, n))
+        sense(np.ascontiguousarray(pos), v, float(r), k, self.rows, self.nearest, per_agent)
+        if self.disturbance.position_noise_std > 0:
+            sense(self.p_meas, v, float(r), k, self.rows, np.empty((b, n)), np.empty((b, n)))
+        self.pair_sum = 0.5 * per_agent.sum(axis=-1)
 
     def _hand_off(self, members: Array, t: Array) -> None:
         """Members whose UAVs are all within ``r_switch`` of ``p_O`` switch to the cluster
@@ -282,9 +305,8 @@ class SwarmVectorEnv:
         return None
 
     def _observe(self) -> Array:
-        d = self._d_true if self.disturbance.position_noise_std == 0 else None
         obs = observe(self.layout, self.p_meas, self.velocities(), self.p_o,
-                      self.sensing_range, self.headings(), self.stage, d)
+                      self.sensing_range, self.headings(), self.stage, self.rows)
         return np.nan_to_num(obs, nan=0.0, posinf=0.0, neginf=0.0)
 
     # ------------------------------------------------------------------ step
@@ -329,7 +351,7 @@ class SwarmVectorEnv:
         self._sample(everyone)
         nonfinite = ~np.isfinite(self.x).all(axis=(-1, -2))
         tr = Transition(p_before, self.plant.positions(self.x), self.p_o, u_n, self.u_prev,
-                        self.nearest, self.cfg.field.d_s)
+                        self.nearest, self.cfg.field.d_s, self.pair_sum)
         reward, parts = total_reward(tr, self.reward_weights)
         self.u_prev = u_n
         collided = self.min_distance < self.cfg.field.d_s
