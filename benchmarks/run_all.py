@@ -12,7 +12,7 @@ import argparse
 import time
 from pathlib import Path
 
-from benchmarks import bench_backends, bench_forces, bench_memory, bench_montecarlo
+from benchmarks import bench_backends, bench_forces, bench_memory, bench_montecarlo, bench_rl
 from benchmarks.common import machine, write_json
 
 
@@ -68,6 +68,8 @@ def main(argv: list[str] | None = None) -> None:
     write_json(args.out, "backends", {"machine": info, "quick": args.quick, **choice})
     mc = bench_montecarlo.run(args.quick)
     write_json(args.out, "montecarlo", {"machine": info, "quick": args.quick, **mc})
+    rl = bench_rl.run(args.quick)
+    write_json(args.out, "rl", {"machine": info, "quick": args.quick, **rl})
     mem = bench_memory.run(args.quick)
     write_json(args.out, "memory", {"machine": info, "quick": args.quick, **mem})
     plot = args.plot or (args.out / "bench-scaling.png" if args.quick
@@ -77,7 +79,7 @@ def main(argv: list[str] | None = None) -> None:
     info_end = machine()
     write_json(args.out, "summary", {"machine": info, "load_avg_end": info_end["load_avg_1_5_15"],
                                      "seconds": total, "quick": args.quick, "plot": str(plot)})
-    print(f"wrote {args.out}/{{forces,montecarlo,memory,backends,summary}}.json and {plot} "
+    print(f"wrote {args.out}/{{forces,montecarlo,rl,memory,backends,summary}}.json and {plot} "
           f"in {total:.1f} s (load at end {info_end['load_avg_1_5_15']})")
 
 

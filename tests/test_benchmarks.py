@@ -31,6 +31,9 @@ def test_quick_benchmarks_run_and_check_themselves(tmp_path: Path) -> None:
     assert auto == choose_backend(mc["n_agents"], "auto", mc["seeds"])
     assert mc["batch_vs_single_max_abs_diff"] < 1e-9
     assert mc["loop_s_extrapolated"] > mc["batched_s"][auto]
+    rl = json.loads((out / "rl.json").read_text())
+    assert {r["batch"] for r in rl["results"]} == {1, 16, 256}
+    assert all(r["steps_per_s"] > 0 for r in rl["results"])
     mem = json.loads((out / "memory.json").read_text())
     assert mem["table"] and (tmp_path / "scaling.png").stat().st_size > 0
     choice = json.loads((out / "backends.json").read_text())

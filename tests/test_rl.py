@@ -170,7 +170,7 @@ def test_observation_holds_k_nearest_within_range_padded_and_masked():
 def test_compiled_sensing_equals_the_numpy_reference_bit_for_bit(dim, n, k):
     from uavswarm import metrics as M
     from uavswarm.fields import pair_geometry
-    from uavswarm.rl.kernels import sense
+    from uavswarm.rl.kernels import sense, sense_serial
     from uavswarm.rl.observations import neighbour_rows
 
     rng = np.random.default_rng(dim * n + k)
@@ -181,6 +181,9 @@ def test_compiled_sensing_equals_the_numpy_reference_bit_for_bit(dim, n, k):
     rows, near, per = np.empty((3, n, k, 2 * dim + 1)), np.empty((3, n)), np.empty((3, n))
     sense(p, v, 9.0, k, rows, near, per)
     assert np.array_equal(rows, neighbour_rows(p, v, k, 9.0))
+    serial = np.empty_like(rows), np.empty_like(near), np.empty_like(per)
+    sense_serial(p, v, 9.0, k, *serial)
+    assert all(np.array_equal(a, b) for a, b in zip(serial, (rows, near, per), strict=True))
     assert np.array_equal(near, pair_geometry(p)[1].min(axis=-1))  # the allpairs backend's
     assert np.allclose(near, M.nearest_neighbour_distance(p), rtol=1e-15)
     if n > 1:

@@ -22,8 +22,7 @@ Array = np.ndarray
 _OPTS = {"cache": True, "nogil": True, "error_model": "numpy"}
 
 
-@njit(parallel=True, **_OPTS)
-def sense(p: Array, v: Array, r: float, k: int, rows: Array, nearest: Array,
+def _sense(p: Array, v: Array, r: float, k: int, rows: Array, nearest: Array,
           pair_sum: Array) -> None:
     """Fill ``rows (B, N, K, 2·dim + 1)`` with ``(p_j - p_i, v_j - v_i, 1)`` of the ``K``
     nearest ``j ≠ i`` within ``r`` (zeros past the last), ``nearest (B, N)`` with
@@ -67,3 +66,20 @@ def sense(p: Array, v: Array, r: float, k: int, rows: Array, nearest: Array,
                 rows[b, i, m, a] = p[b, j, a] - p[b, i, a]
                 rows[b, i, m, dim + a] = v[b, j, a] - v[b, i, a]
             rows[b, i, m, 2 * dim] = 1.0
+
+
+sense = njit(parallel=True, **_OPTS)(_sense)
+sense_serial = njit(**_OPTS)(_sense)
+"""The same kernel on one thread: no parallel region to wake (whose fixed cost dominates a
+small batch on a loaded machine)."""
+
+PARALLEL_SENSING_AGENTS = 4096
+"""From this many agents in a batch (``B·N``) :func:`sense_auto` runs in parallel."""
+
+
+def sense_auto(p: Array, v: Array, r: float, k: int, rows: Array, nearest: Array,
+               pair_sum: Array) -> None:
+    """:func:`sense` for large batches, :func:`sense_serial` below
+    :data:`PARALLEL_SENSING_AGENTS` agents."""
+    fn = sense if p.shape[0] * p.shape[1] >= PARALLEL_SENSING_AGENTS else sense_serial
+    fn(p, v, r, k, rows, nearest, pair_sum)

@@ -5,8 +5,9 @@ Layout of one agent's observation vector (``dim`` spatial axes, ``K`` neighbours
 ``[p_i - p_O (dim), v_i (dim), (cos θ_i, sin θ_i) if the plant has a heading, stage if the task
 has two stages, then K blocks (p_j - p_i (dim), v_j - v_i (dim), mask)]``
 
-Neighbours are the agents within the sensing range ``r``, nearest first (equal distances by index); the
-rows past the last neighbour are zero with mask 0.  All functions are pure and batch-first.
+Neighbours are the agents within the sensing range ``r``, nearest first (equal distances by
+index); the rows past the last neighbour are zero with mask 0.  All functions are pure and
+batch-first.
 """
 
 from __future__ import annotations

@@ -255,7 +255,7 @@ class SwarmVectorEnv:
             self.nearest = M.nearest_neighbour_distance(pos)
             self.pair_sum = None
             return
-        from uavswarm.rl.kernels import sense
+        from uavswarm.rl.kernels import sense_auto as sense
 
         self.rows = np.empty((b, n, k, 2 * dim + 1))
         self.nearest, per_agent = np.empty((b, n)), np.empty((b, n))
