@@ -7,13 +7,15 @@ process, for batch sizes ``B = 1 .. 1024``:
   observations of the 8 nearest neighbours within ``d_0``, the five reward terms), and the
   ``paper-mission`` task (hybrid plant, hand-off check);
 * VMAS ``navigation`` (holonomic agents to goals, 2 physics substeps) with its defaults (12-ray
-  lidar per agent, agent-agent contact forces) and with ``collisions=False`` (neither).
+  lidar per agent, agent-agent contact forces; up to ``B = 256``, seconds per step beyond)
+  and with ``collisions=False`` (neither).
 
     python -m benchmarks.bench_rl [--quick] [--agents N]
 
-Timed: ``step`` calls only (actions drawn beforehand), median of three timed blocks after a
-warm-up block; ``env-steps/s = B · steps / s``, ``agent-steps/s = N ·`` that.  VMAS rows appear
-when ``vmas`` (and CPU ``torch``) import: ``make bench-extra``.
+Timed: ``step`` calls only (16 action sets drawn beforehand, cycled; collisions do not end
+uavswarm's episodes here, as in VMAS), median of three timed blocks after a warm-up block (each
+block at least 3 steps and 0.3 s); ``env-steps/s = B · steps/s``, ``agent-steps/s = N ·`` that.
+VMAS rows appear when ``vmas`` (and CPU ``torch``) import: ``make bench-extra``.
 """
 
 from __future__ import annotations
@@ -33,23 +35,25 @@ QUICK_BATCHES = (1, 16, 256)
 BLOCKS = 3
 
 
-def _steps_for(b: int, quick: bool) -> int:
-    """Steps per timed block: more for small batches, so each block lasts ~0.1-1 s."""
-    base = 40 if quick else 100
-    return max(5, base // max(1, int(np.sqrt(b) // 2)))
+LIDAR_MAX_BATCH = 256
+"""VMAS with lidar and contacts runs up to this batch (it takes seconds per step beyond)."""
 
 
-def _median_rate(step: Any, n_steps: int) -> float:
-    step(n_steps)  # warm-up block (numba compilation, caches)
-    times = []
+def _median_rate(step: Any, min_steps: int = 3, min_time: float = 0.3) -> float:
+    """Steps per second: the median over :data:`BLOCKS` timed blocks, each at least
+    ``min_steps`` steps and ``min_time`` seconds, after a warm-up block."""
+    step(min_steps)  # warm-up (numba compilation, caches)
+    rates = []
     for _ in range(BLOCKS):
-        t0 = time.perf_counter()
-        step(n_steps)
-        times.append(time.perf_counter() - t0)
-    return n_steps / float(np.median(times))
+        done, t0 = 0, time.perf_counter()
+        while done < min_steps or time.perf_counter() - t0 < min_time:
+            step(1)
+            done += 1
+        rates.append(done / (time.perf_counter() - t0))
+    return float(np.median(rates))
 
 
-def uavswarm_rate(preset: str, b: int, n: int, n_steps: int) -> float:
+def uavswarm_rate(preset: str, b: int, n: int, n_steps: int = 16) -> float:
     """Vector-env steps per second (each step advances all ``b`` swarms)."""
     cfg = load_scenario(preset=preset, overrides=[f"n_agents={n}", "time.duration=1e6",
                                                "rl.terminate_on_collision=false"])
@@ -58,14 +62,17 @@ def uavswarm_rate(preset: str, b: int, n: int, n_steps: int) -> float:
     rng = np.random.default_rng(0)
     acts = rng.uniform(env.action_low, env.action_high, (n_steps, b, n, env.action_size))
 
+    count = [0]
+
     def run(k: int) -> None:
-        for i in range(k):
-            env.step(acts[i % n_steps])
+        for _ in range(k):
+            env.step(acts[count[0] % n_steps])
+            count[0] += 1
 
-    return _median_rate(run, n_steps)
+    return _median_rate(run)
 
 
-def vmas_rate(b: int, n: int, n_steps: int, collisions: bool) -> float | None:
+def vmas_rate(b: int, n: int, collisions: bool, n_steps: int = 16) -> float | None:
     try:
         import torch
         import vmas
@@ -78,11 +85,14 @@ def vmas_rate(b: int, n: int, n_steps: int, collisions: bool) -> float | None:
     acts = [[2 * torch.rand((b, 2), generator=gen) - 1 for _ in range(n)]
             for _ in range(n_steps)]
 
-    def run(k: int) -> None:
-        for i in range(k):
-            env.step(acts[i % n_steps])
+    count = [0]
 
-    return _median_rate(run, n_steps)
+    def run(k: int) -> None:
+        for _ in range(k):
+            env.step(acts[count[0] % n_steps])
+            count[0] += 1
+
+    return _median_rate(run)
 
 
 def run(quick: bool = False, n: int = 20) -> dict[str, Any]:
@@ -98,22 +108,23 @@ def run(quick: bool = False, n: int = 20) -> dict[str, Any]:
         versions = {"vmas": None, "reason": f"{type(e).__name__}: {e}"}
     batches = QUICK_BATCHES if quick else BATCHES
     impls: list[tuple[str, Any]] = [
-        ("uavswarm paper-cruise", lambda b, k: uavswarm_rate("paper-cruise", b, n, k)),
-        ("uavswarm paper-mission", lambda b, k: uavswarm_rate("paper-mission", b, n, k)),
+        ("uavswarm paper-cruise", lambda b: uavswarm_rate("paper-cruise", b, n)),
+        ("uavswarm paper-mission", lambda b: uavswarm_rate("paper-mission", b, n)),
     ]
     if versions.get("vmas"):
         impls += [
             (f"VMAS {versions['vmas']} navigation (lidar, contacts)",
-             lambda b, k: vmas_rate(b, n, k, True)),
+             lambda b: vmas_rate(b, n, True) if b <= LIDAR_MAX_BATCH else None),
             (f"VMAS {versions['vmas']} navigation (collisions=False)",
-             lambda b, k: vmas_rate(b, n, k, False)),
+             lambda b: vmas_rate(b, n, False)),
         ]
     rows: list[list[Any]] = []
     results = []
     for b in batches:
-        k = _steps_for(b, quick)
         for name, fn in impls:
-            rate = fn(b, k)
+            rate = fn(b)
+            if rate is None:
+                continue
             results.append({"impl": name, "batch": b, "agents": n, "steps_per_s": rate,
                             "env_steps_per_s": rate * b, "agent_steps_per_s": rate * b * n})
             rows.append([name, n, b, rate, rate * b, rate * b * n])
