@@ -53,6 +53,18 @@ def _median_rate(step: Any, min_steps: int = 3, min_time: float = 0.3) -> float:
     return float(np.median(rates))
 
 
+def _cycled_rate(step: Any, actions: Any) -> float:
+    """:func:`_median_rate` of ``step(actions[i])``, cycling through the action sets."""
+    count = [0]
+
+    def run(k: int) -> None:
+        for _ in range(k):
+            step(actions[count[0] % len(actions)])
+            count[0] += 1
+
+    return _median_rate(run)
+
+
 def uavswarm_rate(preset: str, b: int, n: int, n_steps: int = 16) -> float:
     """Vector-env steps per second (each step advances all ``b`` swarms)."""
     cfg = load_scenario(preset=preset, overrides=[f"n_agents={n}", "time.duration=1e6",
@@ -62,14 +74,7 @@ def uavswarm_rate(preset: str, b: int, n: int, n_steps: int = 16) -> float:
     rng = np.random.default_rng(0)
     acts = rng.uniform(env.action_low, env.action_high, (n_steps, b, n, env.action_size))
 
-    count = [0]
-
-    def run(k: int) -> None:
-        for _ in range(k):
-            env.step(acts[count[0] % n_steps])
-            count[0] += 1
-
-    return _median_rate(run)
+    return _cycled_rate(env.step, acts)
 
 
 def vmas_rate(b: int, n: int, collisions: bool, n_steps: int = 16) -> float | None:
@@ -85,14 +90,7 @@ def vmas_rate(b: int, n: int, collisions: bool, n_steps: int = 16) -> float | No
     acts = [[2 * torch.rand((b, 2), generator=gen) - 1 for _ in range(n)]
             for _ in range(n_steps)]
 
-    count = [0]
-
-    def run(k: int) -> None:
-        for _ in range(k):
-            env.step(acts[count[0] % n_steps])
-            count[0] += 1
-
-    return _median_rate(run)
+    return _cycled_rate(env.step, acts)
 
 
 def run(quick: bool = False, n: int = 20) -> dict[str, Any]:
