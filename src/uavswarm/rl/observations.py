@@ -137,13 +137,18 @@ def observe(layout: Layout, p: Array, v: Array, p_o: Array, r: float,
     """Observations ``(B, N, layout.size)`` of positions ``p`` and velocities ``v``
     ``(B, N, dim)``, headings ``(B, N)`` and stages ``(B,)``; ``rows``: the neighbour blocks
     where already at hand (default: :func:`neighbour_rows`)."""
-    b, n, _ = p.shape
+    b, n, dim = p.shape
     if rows is None:
         rows = neighbour_rows(p, v, layout.k, r)
-    parts = [p - p_o, v]
+    out = np.empty((b, n, layout.size))
+    out[..., :dim] = p - p_o
+    out[..., dim:2 * dim] = v
+    i = 2 * dim
     if layout.heading:
-        parts.append(np.stack([np.cos(heading), np.sin(heading)], axis=-1))
+        out[..., i] = np.cos(heading)
+        out[..., i + 1] = np.sin(heading)
+        i += 2
     if layout.stage:
-        parts.append(np.broadcast_to(np.asarray(stage, float)[:, None, None], (b, n, 1)))
-    parts.append(rows.reshape(b, n, layout.k * layout.per_neighbour))
-    return np.concatenate(parts, axis=-1)
+        out[..., i] = np.asarray(stage, float)[:, None]
+    out[..., layout.own:] = rows.reshape(b, n, layout.k * layout.per_neighbour)
+    return out

@@ -85,11 +85,14 @@ def chatter(tr: Transition) -> Array:
     return -np.sum((tr.u - tr.u_prev) ** 2, axis=-1)
 
 
+def _finite(x: Array) -> Array:
+    return x if np.isfinite(x).all() else np.nan_to_num(x, nan=0.0, posinf=0.0, neginf=0.0)
+
+
 def total_reward(tr: Transition, weights: Mapping[str, float]) -> tuple[Array, dict[str, Array]]:
     """``(Σ w_term · term, {term: values})``, each ``(B, N)``; a non-finite value (a diverged
     swarm) counts as 0."""
-    parts = {name: np.nan_to_num(reward_terms[name](tr), nan=0.0, posinf=0.0, neginf=0.0)
-             for name in weights}
+    parts = {name: _finite(reward_terms[name](tr)) for name in weights}
     total = np.zeros(tr.p.shape[:-1])
     for name, w in weights.items():
         total = total + w * parts[name]

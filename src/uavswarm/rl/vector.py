@@ -100,6 +100,11 @@ def action_box(cfg: Scenario) -> tuple[Array, Array]:
     return np.concatenate([acc[0], uni[0]]), np.concatenate([acc[1], uni[1]])
 
 
+def finite(x: Array) -> Array:
+    """``x`` with non-finite entries as 0 (checked first: the copy is rare)."""
+    return x if np.isfinite(x).all() else np.nan_to_num(x, nan=0.0, posinf=0.0, neginf=0.0)
+
+
 @dataclass
 class Episode:
     """The samples of the current episodes (every control sample), ``(B, T, ...)``."""
@@ -307,7 +312,7 @@ class SwarmVectorEnv:
     def _observe(self) -> Array:
         obs = observe(self.layout, self.p_meas, self.velocities(), self.p_o,
                       self.sensing_range, self.headings(), self.stage, self.rows)
-        return np.nan_to_num(obs, nan=0.0, posinf=0.0, neginf=0.0)
+        return finite(obs)
 
     # ------------------------------------------------------------------ step
     def _command(self, a: Array) -> Any:
