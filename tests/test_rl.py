@@ -68,17 +68,23 @@ def _assert_same_metrics(a: dict, b: dict) -> None:
             assert y == pytest.approx(x, rel=1e-9, abs=1e-12), key
 
 
-@pytest.mark.parametrize("preset, n, duration", [
-    ("paper-cruise", 10, 10.0), ("paper-cluster", 6, 10.0), ("paper-mission", 6, 25.0)])
-def test_paper_policy_rollout_matches_uavswarm_run(preset, n, duration):
+INSIDE = ["initial.center=[0.0, 0.0]", "initial.side=10.0"]  # within r_switch from the start
+
+
+@pytest.mark.parametrize("preset, n, duration, extra", [
+    ("paper-cruise", 10, 10.0, []), ("paper-cluster", 6, 10.0, []),
+    ("paper-mission", 6, 25.0, []), ("paper-mission", 5, 3.0, INSIDE)])
+def test_paper_policy_rollout_matches_uavswarm_run(preset, n, duration, extra):
     cfg = load_scenario(preset=preset, overrides=[
-        f"n_agents={n}", f"time.duration={duration}", f"rl.k_neighbours={n - 1}", "seed=3"])
+        f"n_agents={n}", f"time.duration={duration}", f"rl.k_neighbours={n - 1}", "seed=3",
+        *extra])
     expected = summarize(run_scenario(cfg))[0]
     run = rollout_run(cfg)
     got = summarize(run)[0]
     _assert_same_metrics(expected, got)
-    if preset == "paper-mission":  # the hand-off happened inside the episode
+    if preset == "paper-mission":  # the hand-off happened inside the episode, not at t = 0
         assert 0 < run.switch_time[0] < duration
+        assert run.switch_time[0] == expected["switch_time"]
     assert np.isfinite(got["final_C_bar"]) and got["collision_samples"] == 0
 
 

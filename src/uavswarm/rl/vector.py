@@ -270,12 +270,14 @@ class SwarmVectorEnv:
         self.pair_sum = 0.5 * per_agent.sum(axis=-1)
 
     def _hand_off(self, members: Array, t: Array) -> None:
-        """Members whose UAVs are all within ``r_switch`` of ``p_O`` switch to the cluster
-        stage with ``θ = atan2(v_y, v_x)`` (towards ``p_O`` when at rest)."""
+        """Members whose UAVs are all within ``r_switch`` of ``p_O`` (from the second sample on,
+        as in ``uavswarm run``) switch to the cluster stage with ``θ = atan2(v_y, v_x)``
+        (towards ``p_O`` when at rest)."""
         sel = np.zeros(self.num_envs, bool)
         sel[members] = True
         dist = np.linalg.norm(self.x[..., :2] - self.p_o, axis=-1)
-        go = sel & (self.stage == 0) & np.all(dist <= self.cfg.r_switch, axis=-1)
+        go = (sel & (self.stage == 0) & (self.k > 0)
+              & np.all(dist <= self.cfg.r_switch, axis=-1))
         if not np.any(go):
             return
         v = self.x[go][..., 2:4]
