@@ -12,7 +12,7 @@ from benchmarks.common import markdown_table
 
 def main(folder: str = "bench-results") -> None:
     out = Path(folder)
-    for name in ("forces", "montecarlo", "memory", "backends"):
+    for name in ("forces", "montecarlo", "rl", "memory", "backends"):
         path = out / f"{name}.json"
         if path.exists():
             data = json.loads(path.read_text())
