@@ -36,7 +36,7 @@ bench: $(STAMP)
 bench-quick: $(STAMP)
 	$(BIN)/python -m benchmarks.run_all --quick --out bench-results
 
-# The optional VMAS peer of the Monte-Carlo benchmark: torch 2.13.0 first (CPU build), then vmas,
+# The optional VMAS peer of the Monte-Carlo and RL benchmarks: torch 2.13.0 first (CPU build), then vmas,
 # so vmas's own `torch` requirement is already met and pip never fetches a CUDA build.
 # Where no CPU wheel of torch 2.13.0 is on the pip path, pass its index:
 #   make bench-extra TORCH_INDEX="--index-url https://download.pytorch.org/whl/cpu"
