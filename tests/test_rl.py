@@ -290,5 +290,5 @@ def test_render_draws_the_paths_and_rollout_returns_rewards():
     img = env.render()
     assert img.ndim == 3 and img.shape[2] == 3 and img.dtype == np.uint8 and img.std() > 0
     venv = SwarmVectorEnv(small("paper-cruise", "time.duration=1"), 2)
-    rew, sig = rollout(venv, paper_policy(venv), seed=0)
-    assert rew.shape == (2, 20, 4) and len(sig) == 21 and "s" in sig[0]
+    rew, sig, act = rollout(venv, paper_policy(venv), seed=0)
+    assert rew.shape == (2, 20, 4) and len(sig) == len(act) == 21 and "s" in sig[0]

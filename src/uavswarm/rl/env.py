@@ -29,20 +29,15 @@ def render_episode(venv: SwarmVectorEnv) -> Array:
     as an RGB array ``(H, W, 3)``."""
     import matplotlib.pyplot as plt
 
-    from uavswarm.engine import SimResult
     from uavswarm.io import to_dataset
-    from uavswarm.mission import Run
-    from uavswarm.rl.policy import STAGE_NAMES
+    from uavswarm.rl.policy import episode_run
     from uavswarm.viz.plots import plot_trajectories
 
     ep = venv.episode()
-    sig: dict[str, Array] = {}
-    if ep.v_cmd is not None:
-        sig["v_cmd"] = ep.v_cmd
+    sig = {"velocity": ep.velocity} if venv.plant.extras else {}
     if ep.stage is not None:
         sig["stage"] = ep.stage
-    res = SimResult(t=ep.t, x=ep.x, signals=sig, min_distance=ep.min_distance, t_samples=ep.t)
-    run = Run(venv.cfg, ep.seeds, res, STAGE_NAMES[venv.cfg.stage], ep.switch_time)
+    run = episode_run(venv, sig)
     fig = plot_trajectories(to_dataset(run))
     fig.canvas.draw()
     rgb = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
@@ -74,8 +69,8 @@ class SwarmParallelEnv(ParallelEnv):
                                    for a in self.possible_agents}
         self.action_spaces = {a: box(v.action_low, v.action_high, np.float32)
                               for a in self.possible_agents}
-        n_x = {"cruise": 2 * scenario.dim, "cluster": 3, "mission": 5}[scenario.stage]
-        self.state_space = spaces.Box(-np.inf, np.inf, (scenario.n_agents * n_x,), np.float64)
+        self.state_space = spaces.Box(-np.inf, np.inf, (scenario.n_agents * v.plant.n_x,),
+                                      np.float64)
 
     @property
     def cfg(self) -> Scenario:

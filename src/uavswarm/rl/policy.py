@@ -25,16 +25,10 @@ import numpy as np
 from uavswarm.config import Scenario
 from uavswarm.engine import SimResult
 from uavswarm.fields import PiecewiseAffine, khatib_f
-from uavswarm.mission import (
-    CLUSTER_SIGNALS_SCALAR,
-    CRUISE_SIGNALS,
-    Run,
-    cluster_controller,
-    cruise_controller,
-    schedule_of,
-)
+from uavswarm.mission import Run, _idle, _masked, schedule_of, stage_of
 from uavswarm.rl.observations import Layout
 from uavswarm.rl.vector import SwarmVectorEnv
+from uavswarm.stages import CLUSTER_SIGNALS, CRUISE_SIGNALS, stage_names, stages
 
 Array = np.ndarray
 
@@ -101,9 +95,9 @@ class PaperPolicy:
         self.p_o = np.asarray(cfg.field.p_o, float)
         self.Tc = cfg.time.Tc
         self.field = ObservedField(schedule_of(cfg))
-        self.cruise = (cruise_controller(cfg, self.field)  # type: ignore[arg-type]
+        self.cruise = (stages["cruise"].controller(cfg, self.field)
                        if self.task in ("cruise", "mission") else None)
-        self.cluster = (cluster_controller(cfg, self.field)  # type: ignore[arg-type]
+        self.cluster = (stages["cluster"].controller(cfg, self.field)
                         if self.task in ("cluster", "mission") else None)
         self.reset()
 
@@ -147,26 +141,22 @@ class PaperPolicy:
             cs["cluster"] = self.cluster.reset(cs["cluster"], switched)
         cs["stage"] = stage
         sig: dict[str, Array] = {}
-        in_cruise = (stage == 0)[:, None, None]
         a, vw = np.zeros((b, n, 2)), np.zeros((b, n, 2))
-        nan_v, nan_s = np.full((b, n, 2), np.nan), np.full((b, n), np.nan)
-        if np.any(stage == 0):
-            a, cs["cruise"], sc = self.cruise.step(cs["cruise"], t, p, v)
-            for key in CRUISE_SIGNALS:
-                sig[key] = np.where(in_cruise, sc[key], np.nan)
-            sig["V"] = np.where(stage == 0, sc["V"], np.nan)
-        else:
-            sig.update({key: nan_v for key in CRUISE_SIGNALS}, V=np.full(b, np.nan))
-        if np.any(stage == 1):
-            vw, cs["cluster"], sl = self.cluster.step(cs["cluster"], t, p, theta)
-            sig["force"] = np.where(in_cruise, np.nan, sl["force"])
-            for key in CLUSTER_SIGNALS_SCALAR:
-                sig[key] = np.where(in_cruise[..., 0], np.nan, sl[key])
-        else:
-            sig.update({key: nan_s for key in CLUSTER_SIGNALS_SCALAR}, force=nan_v)
+        legs = ((self.cruise, "cruise", CRUISE_SIGNALS, v), (self.cluster, "cluster",
+                                                              CLUSTER_SIGNALS, theta))
+        out = []
+        for i, (ctrl, name, signals, reads) in enumerate(legs):
+            active = stage == i
+            u = (a, vw)[i]
+            if np.any(active):  # as uavswarm run's mission: each stage on every member
+                u, cs[name], sg = ctrl.step(cs[name], t, p, reads)
+                sig.update({key: _masked(active, sg[key], kind) for key, kind in signals.items()})
+            else:
+                sig.update({key: _idle(kind, b, n, 2) for key, kind in signals.items()})
+            out.append(u)
         sig["stage"] = stage.copy()
         self.signals = sig
-        return np.concatenate([a, vw], axis=-1)
+        return np.concatenate(out, axis=-1)
 
 
 def paper_policy(env: Any) -> PaperPolicy:
@@ -184,29 +174,50 @@ def scenario_of(obj: Any) -> Scenario:
     return (obj if isinstance(obj, SwarmVectorEnv) else obj.vector).cfg
 
 
-STAGE_NAMES = {"cruise": ("cruise",), "cluster": ("cluster",), "mission": ("cruise", "cluster")}
-
-
 def rollout(env: SwarmVectorEnv, policy: Callable[[Array], Array], seed: int | None = None
-            ) -> tuple[Array, list[dict[str, Array]]]:
+            ) -> tuple[Array, list[dict[str, Array]], list[Array]]:
     """Run one episode of every member of ``env`` under ``policy`` (reset first, if it has
     ``reset``); stops when every member's episode has ended.  Returns the per-step rewards
-    ``(B, T-1, N)`` and the policy's ``signals`` at every sample ``0 .. T-1`` (empty dicts for a
-    policy without them); the states are in ``env.episode()`` when ``env.record``."""
+    ``(B, T-1, N)``, the policy's ``signals`` at every sample ``0 .. T-1`` (empty dicts for a
+    policy without them) and its actions there (the last one is not applied); the states are
+    in ``env.episode()`` when ``env.record``."""
     obs, _ = env.reset(seed)
     if hasattr(policy, "reset"):
         policy.reset()
-    rewards, signals = [], []
+    rewards, signals, actions = [], [], []
     done = np.zeros(env.num_envs, bool)
     while True:
         action = policy(obs)
         signals.append(dict(getattr(policy, "signals", {})))
+        actions.append(np.asarray(action, dtype=float))
         if np.all(done):
             break
         obs, r, term, trunc, _ = env.step(action)
         rewards.append(r)
         done = done | term | trunc
-    return np.stack(rewards, axis=1), signals
+    return np.stack(rewards, axis=1), signals, actions
+
+
+def episode_run(env: SwarmVectorEnv, signals: dict[str, Array]) -> Run:
+    """The recorded episode of ``env`` with ``signals`` ``{name: (B, T, ...)}`` as the
+    :class:`~uavswarm.mission.Run` of ``run_scenario``, sampled every ``time.record_every``
+    control periods like it (the minimum distance at every sample)."""
+    cfg = env.cfg
+    ep = env.episode()
+    n_t = ep.x.shape[1]
+    every = cfg.time.record_every
+    rec = [k for k in range(n_t) if k % every == 0 or k == n_t - 1]
+    bad = ep.min_distance < cfg.field.d_s
+    first = np.where(bad.any(axis=1), ep.t[np.argmax(bad, axis=1)], np.nan)
+    broken = ~np.isfinite(ep.x).all(axis=(-1, -2))
+    events = {"violation_samples": bad.sum(axis=1), "first_violation_time": first,
+              "failed": broken.any(axis=1),
+              "failure_time": np.where(broken.any(axis=1), ep.t[np.argmax(broken, axis=1)],
+                                       np.nan)}
+    res = SimResult(t=ep.t[rec], x=ep.x[:, rec], signals={k: v[:, rec] for k, v in
+                                                          signals.items()},
+                    min_distance=ep.min_distance, t_samples=ep.t, events=events)
+    return Run(cfg, ep.seeds, res, stage_names(stage_of(cfg)), ep.switch_time, env.plant)
 
 
 def rollout_run(cfg_or_env: Any, policy: Callable[[Any], Any] = paper_policy,
@@ -214,20 +225,18 @@ def rollout_run(cfg_or_env: Any, policy: Callable[[Any], Any] = paper_policy,
     """Roll ``policy(env)`` out on a recording vector environment of the scenario (or of the
     environment given, rebuilt with ``record=True``) and return the episode as the
     :class:`~uavswarm.mission.Run` that ``run_scenario`` returns for seeds ``seed ..
-    seed + num_envs - 1`` (default seed: the scenario's), sampled every ``time.record_every``
-    control periods like it.  ``summarize(rollout_run(cfg))`` is then the paper policy's
+    seed + num_envs - 1`` (default seed: the scenario's): the policy's signals, and the plant's
+    recorded extras (a unicycle's velocity) from the command at each sample, as ``uavswarm
+    run`` records them.  ``summarize(rollout_run(cfg))`` is then the paper policy's
     ``metrics.json``."""
     cfg = scenario_of(cfg_or_env)
     env = SwarmVectorEnv(cfg, num_envs, record=True)
-    _, signals = rollout(env, policy(env), cfg.seed if seed is None else seed)
-    ep = env.episode()
-    n_t = ep.x.shape[1]
-    every = cfg.time.record_every
-    rec = [k for k in range(n_t) if k % every == 0 or k == n_t - 1]
-    sig = {key: np.stack([s[key] for s in signals], axis=1)[:, rec] for key in signals[0]}
-    bad = ep.min_distance < cfg.field.d_s
-    first = np.where(bad.any(axis=1), ep.t[np.argmax(bad, axis=1)], np.nan)
-    res = SimResult(t=ep.t[rec], x=ep.x[:, rec], signals=sig, min_distance=ep.min_distance,
-                    t_samples=ep.t, events={"violation_samples": bad.sum(axis=1),
-                                            "first_violation_time": first})
-    return Run(cfg, ep.seeds, res, STAGE_NAMES[cfg.stage], ep.switch_time)
+    _, signals, actions = rollout(env, policy(env), cfg.seed if seed is None else seed)
+    sig = {key: np.stack([s[key] for s in signals], axis=1) for key in signals[0]}
+    if env.plant.extras:
+        ep = env.episode()
+        stage = ep.stage if ep.stage is not None else np.zeros(ep.x.shape[:2], int)
+        extras = [env.plant.record_extras(ep.x[:, k], env.command(a, stage[:, k]))
+                  for k, a in enumerate(actions)]
+        sig.update({key: np.stack([e[key] for e in extras], axis=1) for key in extras[0]})
+    return episode_run(env, sig)

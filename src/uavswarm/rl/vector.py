@@ -40,16 +40,16 @@ from uavswarm.config import (
     load_scenario,
 )
 from uavswarm.control.cluster import heading_vector
-from uavswarm.engine import apply_gust
+from uavswarm.engine import gust_edit
 from uavswarm.mission import (
-    MissionPlant,
     _gusts,
     disturbance_of,
+    heading_handoff,
     initial_conditions,
     pair_field_of,
+    plant_of,
     seed_streams,
 )
-from uavswarm.models import DoubleIntegrator, Unicycle
 from uavswarm.rl.observations import Layout, neighbour_rows, observe
 from uavswarm.rl.rewards import Transition, total_reward
 
@@ -112,7 +112,7 @@ class Episode:
     t: Array
     x: Array
     min_distance: Array
-    v_cmd: Array | None
+    velocity: Array
     stage: Array | None
     switch_time: Array
     seeds: list[int]
@@ -141,11 +141,10 @@ class SwarmVectorEnv:
         self.record = record
         self.p_o = np.asarray(cfg.field.p_o, float)
         self.field = pair_field_of(cfg)
-        self.disturbance = disturbance_of(cfg, cfg.stage)
+        self.plant: Any = plant_of(cfg)
+        self.disturbance = disturbance_of(cfg, self.plant)
         self.gusts = sorted(_gusts(cfg), key=lambda g: g.t)
         stage = cfg.stage
-        self.plant: Any = {"cruise": DoubleIntegrator(cfg.dim), "cluster": Unicycle(),
-                           "mission": MissionPlant()}[stage]
         self.layout = Layout(cfg.dim, cfg.rl.k_neighbours, heading=stage != "cruise",
                              stage=stage == "mission")
         self.sensing_range = (cfg.rl.sensing_range if cfg.rl.sensing_range is not None
@@ -180,8 +179,7 @@ class SwarmVectorEnv:
         b, n = self.num_envs, self.n_agents
         if seed is not None:
             self._next_seed = int(seed)
-        n_x = {"cruise": 2 * self.dim, "cluster": 3, "mission": 5}[self.cfg.stage]
-        self.x = np.empty((b, n, n_x))
+        self.x = np.empty((b, n, self.plant.n_x))
         self.k = np.zeros(b, dtype=int)
         self.stage = np.zeros(b, dtype=int)
         self.gust_i = np.zeros(b, dtype=int)
@@ -206,14 +204,7 @@ class SwarmVectorEnv:
             self._next_seed += 1
             init, dist = seed_streams(s, noisy)
             ic = initial_conditions(self.cfg, init)
-            p, v = ic["p"], ic["v"]
-            if self.cfg.stage == "cruise":
-                self.x[m] = np.concatenate([p, v], axis=-1)
-            elif self.cfg.stage == "cluster":
-                self.x[m] = np.concatenate([p, ic["theta"][:, None]], axis=-1)
-            else:  # the hybrid plant starts with the heading of the velocity
-                self.x[m] = np.concatenate([p, v, np.arctan2(v[:, 1], v[:, 0])[:, None]],
-                                           axis=-1)
+            self.x[m] = self.plant.init({key: val[None] for key, val in ic.items()})[0]
             self.seeds[m], self.rngs[m] = s, dist
             self.k[m] = self.stage[m] = self.gust_i[m] = 0
             self.u_prev[m] = 0.0
@@ -230,8 +221,8 @@ class SwarmVectorEnv:
             for m in members:
                 while (self.gust_i[m] < len(self.gusts)
                        and self.gusts[self.gust_i[m]].t <= t[m] + 1e-12):
-                    self.x[m:m + 1] = apply_gust(self.plant, self.x[m:m + 1],
-                                                 self.gusts[self.gust_i[m]], self.dim)
+                    self.x[m:m + 1] = self.plant.apply_edit(
+                        self.x[m:m + 1], gust_edit(self.gusts[self.gust_i[m]]))
                     self.gust_i[m] += 1
         if self.cfg.stage == "mission":
             self._hand_off(members, t)
@@ -280,11 +271,7 @@ class SwarmVectorEnv:
               & np.all(dist <= self.cfg.r_switch, axis=-1))
         if not np.any(go):
             return
-        v = self.x[go][..., 2:4]
-        speed = np.linalg.norm(v, axis=-1)
-        rel = self.p_o - self.x[go][..., :2]
-        self.x[go, :, 4] = np.where(speed > 1e-9, np.arctan2(v[..., 1], v[..., 0]),
-                                    np.arctan2(rel[..., 1], rel[..., 0]))
+        self.x = self.plant.apply_edit(self.x, heading_handoff(self.plant, self.x, go, self.cfg))
         self.stage[go] = 1
         self.switch_time[go] = t[go]
 
@@ -317,9 +304,11 @@ class SwarmVectorEnv:
         return finite(obs)
 
     # ------------------------------------------------------------------ step
-    def _command(self, a: Array) -> Any:
+    def command(self, a: Array, stage: Array | None = None) -> Any:
+        """The plant's command for actions ``a`` (a mission's: ``(a, (v, ω), stage)``, by
+        default with the current stages)."""
         if self.cfg.stage == "mission":
-            return a[..., :2], a[..., 2:4], self.stage.copy()
+            return a[..., :2], a[..., 2:4], (self.stage if stage is None else stage).copy()
         return a
 
     def _normalised(self, a: Array) -> Array:
@@ -347,8 +336,7 @@ class SwarmVectorEnv:
                                                for r in self.rngs])
         p_before = self.plant.positions(self.x).copy()
         with np.errstate(all="ignore"):
-            self.x = self.plant.substeps(self.x, self._command(a), d, self.Tc / self.n_sub,
-                                         self.n_sub)
+            self.x = self.plant.advance(self.x, self.command(a), d, self.Tc)
         if self.cfg.stage == "cluster":
             self.v_cmd = a[..., 0].copy()
         elif self.cfg.stage == "mission":
@@ -383,18 +371,17 @@ class SwarmVectorEnv:
                 "nonfinite": nonfinite, "seeds": self.seeds.copy()}
 
     # ------------------------------------------------------------------ record
-    def _snapshot(self) -> tuple[Array, Array, Array | None, Array]:
-        v_cmd = None if self.cfg.stage == "cruise" else self.v_cmd.copy()
-        return self.x.copy(), self.min_distance.copy(), v_cmd, self.stage.copy()
+    def _snapshot(self) -> tuple[Array, Array, Array, Array]:
+        return self.x.copy(), self.min_distance.copy(), self.velocities(), self.stage.copy()
 
     def episode(self) -> Episode:
         """Every sample of the current episodes (needs ``record=True``, no autoreset)."""
         if not self.record:
             raise RuntimeError("make the environment with record=True to keep its samples")
-        x, dmin, v_cmd, stage = zip(*self._episode, strict=True)
+        x, dmin, vel, stage = zip(*self._episode, strict=True)
         t = np.arange(len(x)) * self.Tc
         return Episode(t=t, x=np.stack(x, 1), min_distance=np.stack(dmin, 1),
-                       v_cmd=None if v_cmd[0] is None else np.stack(v_cmd, 1),
+                       velocity=np.stack(vel, 1),
                        stage=np.stack(stage, 1) if self.cfg.stage == "mission" else None,
                        switch_time=self.switch_time.copy(),
                        seeds=[int(s) for s in self.seeds])
