@@ -24,7 +24,7 @@ import numpy as np
 
 from uavswarm.config import Scenario
 from uavswarm.engine import SimResult
-from uavswarm.fields import PiecewiseAffine, khatib_f
+from uavswarm.fields import PiecewiseAffine, khatib_weight
 from uavswarm.mission import Run, _idle, _masked, schedule_of, stage_of
 from uavswarm.rl.observations import Layout
 from uavswarm.rl.vector import SwarmVectorEnv
@@ -63,10 +63,8 @@ class ObservedField:
 
     def repulsion(self, p: Array) -> Array:
         """Net repulsion on each agent from its observed neighbours, ``(B, N, dim)``."""
-        diff, d, mask = self._pairs()
-        with np.errstate(divide="ignore", invalid="ignore"):
-            w = self.schedule(d) * khatib_f(d, self.d0) / d
-        w = np.where(mask, w, 0.0)
+        diff, d, _ = self._pairs()
+        w = khatib_weight(d, self.schedule)  # 0 on the masked rows (d = inf)
         return np.einsum("...ij,...ijk->...ik", w, diff)
 
     def neighbour_stats(self, p: Array) -> tuple[Array, Array]:
