@@ -236,8 +236,9 @@ def test_collision_terminates_unless_told_otherwise():
 
 
 def test_non_finite_state_terminates_with_finite_observations():
-    env = SwarmVectorEnv(small("paper-cruise", "disturbance.wind_accel=[nan, 0.0]"), 1)
+    env = SwarmVectorEnv(small("paper-cruise"), 1)
     env.reset(seed=0)
+    env.x[0, 1, 2] = np.nan  # a diverged velocity (the scenario schema refuses a nan wind)
     obs, rew, term, _, info = env.step(np.zeros((1, 4, 2)))
     assert term[0] and info["nonfinite"][0]
     assert np.all(np.isfinite(obs)) and np.all(np.isfinite(rew))
