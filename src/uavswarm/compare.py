@@ -1,4 +1,4 @@
-"""Fair comparison of the paper's method with the classical ones (issue 5, SPEC §7-§9).
+"""Fair comparison of the paper's method with the classical ones (issue 5; theory.md §§10-11, 14).
 
 ``run_compare`` runs every selected *method* on every selected *scenario* as **one sweep** on
 the Dask sweep engine (:mod:`uavswarm.sweep`): each (scenario, method) pair is one resolved
@@ -20,7 +20,7 @@ What is compared (see ``docs/comparison.md`` for the reasoning):
 * cruise reaching laws of the desired-position SMC on the cruise stage alone: CL-RCO (the
   paper's) against the exponential law, the boundary-layer ``sat`` law and super-twisting.
 
-Every SPEC §7 metric from :func:`uavswarm.summary.summarize` goes in the table, plus two from the
+Every metric from :func:`uavswarm.summary.summarize` goes in the table, plus two from the
 decimated trajectories: the transit order parameter and the number of groups (connected
 components of the ``d_0``-disk graph at the end).  A seed *fails* a scenario if it collides
 (a sample with ``min d_ij < d_s``), does not converge (never stays within the scenario's
@@ -87,7 +87,7 @@ def _travel(n: int) -> dict[str, Any]:
 
 SCENARIOS: dict[str, CompareScenario] = {s.key: s for s in [
     CompareScenario(
-        "mission", "paper mission, N = 20: 60 m square 150 m from p_O, 100 s (SPEC §8)",
+        "mission", "paper mission, N = 20: 60 m square 150 m from p_O, 100 s (theory.md §14)",
         _travel(20), "travel"),
     CompareScenario(
         "mission_n10", "paper mission with N = 10", _travel(10), "travel"),
@@ -186,7 +186,7 @@ METHODS: dict[str, Method] = {m.key: m for m in [
 
 
 # ------------------------------------------------------------------------------ metrics
-# (summary key, label, unit, better: "high" | "low" | "" (descriptive), SPEC §7 group)
+# (summary key, label, unit, better: "high" | "low" | "" (descriptive), theory.md §11 group)
 METRICS: list[tuple[str, str, str, str]] = [
     ("final_C_bar", "C̄ = 1/mean d_ij (final)", "1/m", "high"),
     ("final_C", "C = 1/Σ d_ij (final)", "1/m", "high"),

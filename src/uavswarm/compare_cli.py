@@ -41,7 +41,7 @@ def compare_cmd(
         "--plugin", help="import MODULE first, here and on every worker, repeatable")] = None,
 ) -> None:
     """Run every method on the standard scenarios (on the sweep engine) and write the table
-    (CSV and Markdown: every SPEC §7 metric, mean and 95 % interval over seeds, FAIL markers)
+    (CSV and Markdown: every summary metric, mean and 95 % interval over seeds, FAIL markers)
     and overlay plots under --out."""
     from uavswarm.compare import run_compare, select
 

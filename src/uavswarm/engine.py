@@ -59,7 +59,7 @@ class Gust:
 
 @dataclass(frozen=True)
 class Disturbance:
-    """Seeded disturbances (SPEC §5).
+    """Seeded disturbances (theory.md §8).
 
     ``wind``: constant input disturbance, one value per disturbance channel of the plant
     (``plant.n_d``: acceleration [m/s²] on a double integrator, drift velocity [m/s] on a

@@ -1,4 +1,4 @@
-"""Artificial potential field of the seed paper (SPEC §1, Eqs. 1-6 and 44).
+"""Artificial potential field of the seed paper (theory.md §2, Eqs. 1-6 and 44).
 
 Every function is element-wise / batched: positions are ``(..., N, dim)`` with any leading batch
 dimensions.  Tags: *paper (prose)*, *reconstructed*, *ours*, as in ``docs/theory.md``.
@@ -161,7 +161,7 @@ def fixed(*, eta0: float = 1.0, d0: float = 14.3, **_: object) -> PiecewiseAffin
 
 
 SEGMENT_RULES: dict[str, Callable[[Array, float, float, float], Array]] = {
-    # rule -> eta_k from (d_k, k, eta0, d_s); MATH.md §4 Eq. 44 and Table 2 candidates
+    # rule -> eta_k from (d_k, k, eta0, d_s); theory.md §2.1: Eq. 44 and the Table 2 candidates
     "A": lambda dk, k, eta0, ds: eta0 * dk / dk[-1],
     "B": lambda dk, k, eta0, ds: eta0 * k / k[-1],
     "C": lambda dk, k, eta0, ds: eta0 * (dk / dk[-1]) ** 2,
@@ -184,8 +184,8 @@ def segmented(*, eta0: float = 1.0, d_s: float = 0.3, d0: float = 14.3, n: int =
         η(d) = η_k = η_0 d_k / d_n     for d_{k-1} < d ≤ d_k, k = 1..n (rule A),
         η(d) = 0                       for d > d_n = d_0,
 
-    with ``d_k = d_s + (d_0 - d_s) k / n`` (2 m segments for the paper's values).  Rules B-D of
-    MATH.md, or a user ``table`` of ``(d_k, η_k)`` pairs (``d_k`` increasing, last ``d_k = d_0``),
+    with ``d_k = d_s + (d_0 - d_s) k / n`` (2 m segments for the paper's values).  Rules B-D
+    (candidates), or a ``table`` of ``(d_k, η_k)`` pairs (``d_k`` increasing, last ``d_k = d_0``),
     replace ``η_k``.
     """
     if table is not None:
@@ -225,7 +225,7 @@ def _affine_f_antiderivative(r: Array, a: Array, b: Array, d0: float) -> Array:
 
 
 def psi(d: Array, schedule: PiecewiseAffine) -> Array:
-    """Potential of a (piecewise) coefficient, SPEC §1 (ours): ``ψ_η(d) = ∫_d^{d_0} η(r) f(r) dr``.
+    """Potential of a (piecewise) coefficient (ours): ``ψ_η(d) = ∫_d^{d_0} η(r) f(r) dr``.
 
     Exact for every :class:`PiecewiseAffine`; continuous in ``d`` even where ``η`` jumps, and
     equal to Eq. (4) ``½η(1/d - 1/d_0)²`` for a fixed ``η``.
@@ -275,7 +275,7 @@ def repulsion(p: Array, schedule: PiecewiseAffine) -> Array:
 
 
 def net_force(p: Array, p_o: Array, k_a: float, schedule: PiecewiseAffine) -> Array:
-    """Net virtual force, SPEC §4: ``F_i = F_att,i + Σ_j η(d_ij) f(d_ij) n_ij``."""
+    """Net virtual force, theory.md §6: ``F_i = F_att,i + Σ_j η(d_ij) f(d_ij) n_ij``."""
     return attraction(p, p_o, k_a) + repulsion(p, schedule)
 
 

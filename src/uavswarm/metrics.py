@@ -1,4 +1,4 @@
-"""Metrics of a recorded run (SPEC §7, MATH.md §7): pure array functions, no I/O, no state.
+"""Metrics of a recorded run (theory.md §11): pure array functions, no I/O, no state.
 
 Conventions (all *ours* unless tagged otherwise):
 
@@ -169,7 +169,7 @@ def clustering_metric(p: Array, **kw: object) -> Array:
 
 
 def clustering_metric_mean(p: Array, **kw: object) -> Array:
-    """Normalised clustering metric (ours, MATH.md §4):
+    """Normalised clustering metric (ours, theory.md §7):
     ``C̄ = (N(N-1)/2) / Σ_{i<j} d_ij = 1 / mean_{i<j} d_ij``.  Returns ``(...)``."""
     return clustering_metrics(p, **kw)[1]
 
@@ -185,7 +185,7 @@ def clustering_metrics(p: Array, **kw: object) -> tuple[Array, Array]:
 
 
 # --------------------------------------------------------------------------------------------
-# Separation: nearest neighbours, d_min (MATH.md §7.2)
+# Separation: nearest neighbours, d_min (theory.md §11)
 # --------------------------------------------------------------------------------------------
 def nearest_neighbour_distance(p: Array) -> Array:
     """Distance from each UAV to its nearest other UAV, ``min_{j≠i} d_ij``; exact.
@@ -212,7 +212,7 @@ def nearest_neighbour_distance(p: Array) -> Array:
 
 
 def min_pairwise_distance(p: Array) -> Array:
-    """Minimum separation ``d_min = min_{i≠j} d_ij`` (MATH.md §7.2), exact (``cKDTree`` for
+    """Minimum separation ``d_min = min_{i≠j} d_ij`` (theory.md §11), exact (``cKDTree`` for
     large ``N``).  Returns ``(...)``; ``inf`` for ``N < 2``, NaN for a snapshot holding NaN."""
     return np.min(nearest_neighbour_distance(p), axis=-1)
 
@@ -227,7 +227,7 @@ def mean_nearest_neighbour_distance(p: Array) -> Array:
 
 
 def cohesion_radius(p: Array) -> Array:
-    """Cohesion radius ``max_i ||p_i - p̄||`` about the centroid ``p̄`` (MATH.md §7.2).
+    """Cohesion radius ``max_i ||p_i - p̄||`` about the centroid ``p̄`` (theory.md §11).
     Returns ``(...)``."""
     p = np.asarray(p, dtype=float)
     c = p.mean(axis=-2, keepdims=True)
@@ -235,14 +235,14 @@ def cohesion_radius(p: Array) -> Array:
 
 
 def velocity_mismatch(v: Array) -> Array:
-    """Olfati-Saber velocity mismatch ``K = ½ Σ_i ||v_i - v̄||²`` (MATH.md §7.2 writes ``p``;
-    it is the velocity disagreement).  Returns ``(...)``."""
+    """Olfati-Saber velocity mismatch ``K = ½ Σ_i ||v_i - v̄||²`` (some write it
+    with positions; it is the velocity disagreement).  Returns ``(...)``."""
     v = np.asarray(v, dtype=float)
     return 0.5 * np.sum((v - v.mean(axis=-2, keepdims=True)) ** 2, axis=(-1, -2))
 
 
 # --------------------------------------------------------------------------------------------
-# r-disk proximity graph: deviation energy, λ2, rank (Olfati-Saber 2006; MATH.md §7.2)
+# r-disk proximity graph: deviation energy, λ2, rank (Olfati-Saber 2006; theory.md §11)
 # --------------------------------------------------------------------------------------------
 def _disk_edges(q: Array, r: float) -> tuple[Array, Array, Array]:
     """Undirected edges ``i < j`` with ``d_ij < r`` of one finite snapshot ``(N, dim)``:
@@ -260,7 +260,7 @@ def _disk_edges(q: Array, r: float) -> tuple[Array, Array, Array]:
 
 
 def deviation_energy(p: Array, d_ref: float, r: float) -> Array:
-    """Olfati-Saber deviation energy over the r-disk graph (MATH.md §7.2):
+    """Olfati-Saber deviation energy over the r-disk graph (theory.md §11):
 
     ``E(q) = 1/(|E(q)|+1) Σ_i Σ_{j∈N_i} (||q_j - q_i|| - d)²``,  ``N_i = {j ≠ i : d_ij < r}``,
 
@@ -335,7 +335,7 @@ def _dense_laplacian_spectrum(x: Array, r: float) -> tuple[Array, Array]:
 
 def algebraic_connectivity(p: Array, r: float, method: str = "auto") -> Array:
     """Algebraic connectivity ``λ2(L(G))`` of the unweighted r-disk graph
-    (edges ``d_ij < r``, ``L = D - A``; MATH.md §7.2): ``> 0`` iff the graph is connected.
+    (edges ``d_ij < r``, ``L = D - A``; theory.md §11): ``> 0`` iff the graph is connected.
 
     ``method="dense"`` uses ``eigvalsh`` (default for ``N ≤ 2000``) and sets the round-off of a
     disconnected graph's second zero eigenvalue to exactly 0; ``"sparse"`` counts the connected
@@ -391,7 +391,7 @@ def normalised_connectivity(p: Array, r: float) -> Array:
 
 
 # --------------------------------------------------------------------------------------------
-# Alignment (MATH.md §7.2)
+# Alignment (theory.md §11)
 # --------------------------------------------------------------------------------------------
 def order_parameter(v: Array, v_min: float = 0.0) -> Array:
     """Order parameter (polarisation) ``Φ = (1/N') ||Σ_i v_i/||v_i|| ||`` over the ``N'`` UAVs

@@ -56,11 +56,11 @@ def _quiet() -> Iterator[None]:
 
 
 # --------------------------------------------------------------------------------------------
-# Safety (MATH.md §7.2)
+# Safety (theory.md §11)
 # --------------------------------------------------------------------------------------------
 def safety_violations(dmin: Array, d_s: float, t: Array | None = None) -> tuple[Array, Array]:
     """Safety violations of a minimum-separation series ``dmin (..., T)``: the samples with
-    ``d_min < d_s`` (``d_s = 0.3`` m in MATH.md §7.2; use the collision distance for collisions).
+    ``d_min < d_s`` (``d_s = 0.3`` m by default; use the collision distance for collisions).
 
     Returns ``(count, first)``, both ``(...)``: the number of violating samples (int) and the
     first violation time ``t[k]`` (the sample index ``k`` if ``t`` is None; NaN if none).
@@ -77,10 +77,10 @@ def safety_violations(dmin: Array, d_s: float, t: Array | None = None) -> tuple[
 
 
 # --------------------------------------------------------------------------------------------
-# Chattering on a post-reaching window (MATH.md §7.1)
+# Chattering on a post-reaching window (theory.md §11)
 # --------------------------------------------------------------------------------------------
 def total_variation_rate(u: Array, t: Array, t_start: float) -> Array:
-    """Total variation of the command per UAV per second on ``t >= t_start`` (MATH.md §7.1):
+    """Total variation of the command per UAV per second on ``t >= t_start`` (theory.md §11):
 
     ``TV/s = Σ_k ||u_{k+1} - u_k||_1 / ((t_b - t_a) N)``,
 
@@ -95,7 +95,7 @@ def total_variation_rate(u: Array, t: Array, t_start: float) -> Array:
 
 
 def quasi_sliding_band(s: Array, t: Array, t_start: float) -> Array:
-    """Quasi-sliding band ``Δ = sup_{t ≥ t_start} |s(t)|`` over UAVs and axes (MATH.md §7.1).
+    """Quasi-sliding band ``Δ = sup_{t ≥ t_start} |s(t)|`` over UAVs and axes (theory.md §11).
     ``s (..., T, N, dim)`` -> ``(...)``; NaN samples ignored (NaN if none valid)."""
     w, _ = _window(s, t, t_start)
     if w.shape[-3] == 0:
@@ -106,7 +106,7 @@ def quasi_sliding_band(s: Array, t: Array, t_start: float) -> Array:
 
 def zero_crossing_rate(s: Array, t: Array, t_start: float) -> Array:
     """Switching frequency: sign changes of ``s`` per second on ``t >= t_start``, per UAV-axis
-    channel, averaged over channels (MATH.md §7.1).  A square wave of frequency ``f`` gives
+    channel, averaged over channels (theory.md §11).  A square wave of frequency ``f`` gives
     ``2f``.  Exact zeros and NaN samples carry the previous sign (``+, 0, -`` is one change).
     ``s (..., T, N, dim)`` -> ``(...)``."""
     w, tw = _window(s, t, t_start)
@@ -121,7 +121,7 @@ def zero_crossing_rate(s: Array, t: Array, t_start: float) -> Array:
 
 def hf_power(u: Array, t: Array, t_start: float, f_cut: float, method: str = "periodogram",
              nperseg: int | None = None) -> tuple[Array, Array]:
-    """High-frequency power of ``u - ū`` above ``f_cut`` Hz on ``t >= t_start`` (MATH.md §7.1):
+    """High-frequency power of ``u - ū`` above ``f_cut`` Hz on ``t >= t_start`` (theory.md §11):
 
     ``P_HF = Σ_{f > f_c} S(f) Δf``  and  ``R_HF = P_HF / Σ_f S(f) Δf``,
 
@@ -159,7 +159,7 @@ def hf_power(u: Array, t: Array, t_start: float, f_cut: float, method: str = "pe
 
 
 # --------------------------------------------------------------------------------------------
-# Oscillation on a post-settling window (MATH.md §7.1)
+# Oscillation on a post-settling window (theory.md §11)
 # --------------------------------------------------------------------------------------------
 def position_peak_to_peak(p: Array, t: Array, t_start: float) -> Array:
     """Peak-to-peak position oscillation per UAV on ``t >= t_start``:
@@ -259,7 +259,7 @@ def net_displacement(p: Array, t: Array, t_start: float) -> Array:
 
 
 # --------------------------------------------------------------------------------------------
-# Convergence times (SPEC §7)
+# Convergence times (theory.md §11)
 # --------------------------------------------------------------------------------------------
 def _stays_time(err: Array, t: Array, band: float) -> Array:
     """First valid time after which ``err (..., T)`` stays ``≤ band`` over the remaining valid

@@ -1,4 +1,4 @@
-"""Sliding-mode reaching laws ``ṡ = R(s)`` (SPEC §2, Eqs. 19-26), element-wise on any shape.
+"""Sliding-mode reaching laws ``ṡ = R(s)`` (theory.md §4, Eqs. 19-26), element-wise on any shape.
 
 Each law is registered in :data:`reaching_laws` with a pydantic model of its parameters (the
 constraints there are what the config validates, once, at the edge).  A stateful law

@@ -1,7 +1,7 @@
-"""Linear stability of the second-order APF swarm: Proposition 1, Eqs. (7)-(16) (SPEC §6).
+"""Linear stability of the second-order APF swarm: Proposition 1, Eqs. (7)-(16) (theory.md §3).
 
 Everything here is a pure function of positions ``(N, dim)`` (no batch axis).  Tags, as in
-``docs/theory.md``: *reconstructed* (an equation of the paper rebuilt in ``MATH.md`` §2) and *ours*
+``docs/theory.md``: *reconstructed* (an equation of the paper rebuilt by us) and *ours*
 (no counterpart in the paper).
 
 The swarm of Eq. (6), ``m p̈_i = F_att,i + Σ_j F_rep,ij + F_d,i - c ṗ_i``, is a damped gradient
@@ -15,7 +15,7 @@ with the ``dim × dim`` blocks (Eq. 11 for ``J_ij``)
     K_ii = k_a I - Σ_{j≠i} J_ij,   K_ij = J_ij,
     J_ij = ∂F_rep,ij/∂p_i = (ηf)'(d) n nᵀ + (η f(d)/d) (I - n nᵀ).
 
-``K`` is symmetric.  Two facts shape the analysis (MATH.md §2, rigour note):
+``K`` is symmetric.  Two facts shape the analysis (theory.md §3):
 
 * the *radial* pair stiffness ``-(ηf)'(d)`` is positive, the *transverse* one ``-η f(d)/d`` is
   negative (:func:`radial_stiffness`, :func:`transverse_stiffness`), so a single UAV's diagonal
@@ -67,7 +67,7 @@ def radial_stiffness(d: Array, schedule: PiecewiseAffine) -> Array:
 
 
 def transverse_stiffness(d: Array, schedule: PiecewiseAffine) -> Array:
-    """Transverse pair stiffness, Eq. (11), reconstructed (MATH.md §2 rigour note):
+    """Transverse pair stiffness, Eq. (11), reconstructed (theory.md §3):
     ``τ(d) = -η(d) f(d)/d``, **negative** for ``d < d_0`` (-15.4 at ``d = 0.5``, -0.93 at
     ``d = 1`` for ``η = 1``, ``d_0 = 14.3``): a pair alone pushes a sideways perturbation further
     sideways."""

@@ -1,7 +1,7 @@
 """Summary metrics of a finished run: one flat ``{name: float}`` dict per batch member.
 
 This is what ``metrics.json`` and the sweep tables hold.  Every entry is computed from the
-recorded trajectory by the array functions of :mod:`uavswarm.metrics`; windows (SPEC §7, *ours*):
+recorded trajectory by the array functions of :mod:`uavswarm.metrics`; windows (*ours*):
 
 * cruise chattering: the last ``tail_fraction`` of the post-reaching part of the cruise stage,
   i.e. of ``[t_r, t_end]`` where ``t_r`` is the reaching time (``max|s|`` stays below

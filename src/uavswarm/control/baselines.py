@@ -1,4 +1,4 @@
-"""Classical controllers to compare against (SPEC §9, MATH.md §6), for double integrators.
+"""Classical controllers to compare against (theory.md §10), for double integrators.
 
 Each baseline is registered in :data:`baselines` as a :class:`Baseline`: a pydantic model of its
 parameters and a factory ``make(params, field, p_o, k_a) -> controller``.  A controller has the
@@ -12,7 +12,7 @@ Registered here:
   "fixed"`` gives the classical one);
 * ``olfati_saber_1`` / ``olfati_saber_2`` -- Olfati-Saber (2006), *IEEE TAC* 51(3):401-420,
   Algorithm 1 (gradient + velocity consensus) and Algorithm 2 (+ γ-agent navigation to ``p_O``);
-* ``boids`` -- Reynolds (1987) separation / alignment / cohesion with a goal term (MATH.md §6.2).
+* ``boids`` -- Reynolds (1987) separation / alignment / cohesion with a goal term (theory.md §10).
 
 The boundary-layer (``sat``) and super-twisting SMC baselines are reaching laws of the cruise SMC
 (:mod:`uavswarm.reaching`; scenario ``cruise.law = "sat"`` or ``"super_twisting"``).
@@ -145,7 +145,7 @@ baselines.register("olfati_saber_2", Baseline(
 # ============================================================================ Reynolds boids
 def boids_terms(p: Array, v: Array, p_o: Array, *, r_sep: float, r_nb: float,
                 view: View | None = None) -> dict[str, Array]:
-    """The four steering terms of Reynolds boids with a goal (MATH.md §6.2), unweighted:
+    """The four steering terms of Reynolds boids with a goal (theory.md §10), unweighted:
 
         separation  Σ_{j∈N_i^sep} (p_i - p_j) / ||p_i - p_j||²,   N_i^sep = {j ≠ i: d_ij < r_sep}
         alignment   (1/|N_i|) Σ_{j∈N_i} v_j - v_i,                 N_i = {j ≠ i: d_ij < r_nb}
@@ -222,7 +222,7 @@ class BoidsController:
 
 
 class BoidsParams(BaselineParams):
-    """Reynolds boids with a goal term (MATH.md §6.2).  Reynolds (1987) gives rules, not numbers:
+    """Reynolds boids with a goal term (theory.md §10).  Reynolds (1987) gives rules, not numbers:
     every value is ours.  Fixed by reasoning: ``r_nb = 10`` m (within the APF's ``d_0 = 14.3``),
     ``r_sep = 3`` m, ``w_align = 1``, speed and acceleration clamps ``v_max = 5`` m/s (the
     clustering stage's) and ``a_max = 5`` m/s² (the cruise stage's), ``τ_v = 0.25`` s, and a

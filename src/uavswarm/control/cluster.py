@@ -1,7 +1,7 @@
-"""Clustering-stage controller (SPEC §4, Eqs. 38-55): backstepping velocity law and angle law
+"""Clustering-stage controller (theory.md §6, Eqs. 38-55): backstepping velocity law and angle law
 for unicycle UAVs in the segmented-coefficient potential field.
 
-Forms of the velocity law (MATH.md §4):
+Forms of the velocity law (theory.md §6.1):
 
 * ``P`` (default, reconstructed [R-med]): ``v_i = k (F_i · h_i)``, ``h_i = (cos θ_i, sin θ_i)``,
   with the exact-sum net force ``F_i``; then ``U̇ = -k Σ (F_i·h_i)² ≤ 0``.
@@ -183,7 +183,7 @@ class ClusterController:
 
     def _step_g(self, state: dict[str, Array], p: Array, theta: Array
                 ) -> tuple[Array, dict[str, Array], dict[str, Any]]:
-        """Geometric form G (MATH.md §4, [R-low]); classic go-to-goal outside the field."""
+        """Geometric form G (theory.md §6.1, [R-low]); classic go-to-goal outside the field."""
         count, centroid = self.field.neighbour_stats(p)
         inside = count > 0
         rel_c = p - centroid

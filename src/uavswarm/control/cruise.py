@@ -1,4 +1,4 @@
-"""Cruising-stage controller (SPEC §3, Eqs. 27-37): equilibrium controller, reference governor
+"""Cruising-stage controller (theory.md §5, Eqs. 27-37): equilibrium controller, reference governor
 and desired-position sliding-mode control with any registered reaching law.
 
 Step per control sample ``t_k`` (all arrays ``(B, N, dim)``):
@@ -27,7 +27,7 @@ Array = np.ndarray
 
 
 def equilibrium_reference(p_o: Array, f_rep: Array, k_a: float) -> Array:
-    """Equilibrium (formation-balancing) controller, SPEC §3, reconstructed [R-low]:
+    """Equilibrium (formation-balancing) controller, theory.md §5, reconstructed [R-low]:
     ``p_i^d = p_O + (1/k_a) Σ_j F_rep,ij`` -- where attraction balances the current repulsion."""
     return p_o + f_rep / k_a
 

@@ -180,7 +180,7 @@ def gamma_control(p: Array, v: Array, q_r: Array, p_r: Array, *, c1: float, c2: 
         u_i^γ = -c_1 (q_i - q_r) - c_2 (p_i - p_r),   c_1, c_2 > 0,
 
     with ``(q_r, p_r)`` the γ-agent's position and velocity; ``saturated`` uses the bounded
-    ``-c_1 σ_1(q_i - q_r)`` of later papers (MATH.md §6.1)."""
+    ``-c_1 σ_1(q_i - q_r)`` of later papers (theory.md §10)."""
     e = p - q_r
     pos = sigma_1_vec(e) if saturated else e
     return -c1 * pos - c2 * (v - p_r)

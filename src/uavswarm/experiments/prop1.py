@@ -1,4 +1,4 @@
-"""Proposition 1 (SPEC §6; MATH.md §2, Eqs. 7-16): do outer-ring UAVs oscillate more?
+"""Proposition 1 (theory.md §3, Eqs. 7-16): do outer-ring UAVs oscillate more?
 
 Two experiments on the second-order APF swarm of Eq. (6) (double integrators, unit mass,
 ``a = F_att + Σ_j F_rep,ij - c ṗ``), each for a named coefficient schedule:
@@ -39,7 +39,8 @@ from uavswarm.plants import DoubleIntegrator
 
 Array = np.ndarray
 
-#: SPEC §8 paper values for the APF swarm (damping ``c`` of Eq. 6 is ours: ApfConfig default).
+#: Paper-scenario defaults for the APF swarm (theory.md §14; damping ``c`` of Eq. 6 is ours:
+#: ApfConfig default).
 PAPER_PARAMS: dict[str, Any] = {
     "n_agents": 20, "k_a": 0.01, "eta0": 1.0, "d_s": 0.3, "d0": 14.3, "damping": 0.5,
     "m": 1.0, "p_o": (0.0, 0.0), "rule": "A", "n_segments": 7, "table": None,
@@ -188,7 +189,7 @@ def derotate(p: Array, p_ref: Array, p_o: Array) -> Array:
 def amplitudes(traj: Array, p_star: Array) -> dict[str, Array]:
     """Per-UAV amplitudes of a displacement record ``traj - p_star`` (``(T, N, 2)``):
     ``rms`` (RMS of ``|δp_i|``), ``peak`` (max ``|δp_i|``), ``ptp`` (norm of the per-axis
-    peak-to-peak), ``osc`` (RMS about the window mean, SPEC §7) and ``final`` (``|δp_i|`` at the
+    peak-to-peak), ``osc`` (RMS about the window mean) and ``final`` (``|δp_i|`` at the
     window's end: a swarm that has moved to another equilibrium keeps it)."""
     dp = traj - p_star
     mag = np.linalg.norm(dp, axis=-1)
@@ -203,7 +204,7 @@ def kick_experiment(schedule_name: str, seeds: list[int] | range, *,
                     duration: float = 60.0, Tc: float = 0.05, n_sub: int = 4,
                     window: tuple[float, float] | None = None, linear_check: bool = True,
                     equilibrium_seed: int | None = None) -> dict[str, Any]:
-    """Settle, kick, measure each UAV's amplitude against its radius (SPEC §6).
+    """Settle, kick, measure each UAV's amplitude against its radius (theory.md §3).
 
     Per seed: the start (uniform in ``init_side`` about ``p_O``) is settled to a minimum of
     ``U`` (:func:`settle`, its own equilibrium per seed); every UAV gets an i.i.d. normal kick of

@@ -24,7 +24,7 @@ def cluster_step_p(f_rep, p, p_o, k_a, theta, theta_r_prev, valid_prev, k, k_ome
                    omega_max, v_nonneg, deadband, tc, force_out, vw_out, theta_r_out, alpha_out,
                    active_out):
     """Clustering-stage controller, form P with ``θ̇_r`` from the previous sample, fused
-    (SPEC §4; same math as ``ClusterController.step``): the net force
+    (theory.md §6; same math as ``ClusterController.step``): the net force
     ``F = k_a (p_O - p) + F_rep`` (Eq. 3 plus the repulsion ``f_rep``), ``v = k F·h``,
     ``θ_r = atan2(F_y, F_x)``, ``α_r = wrap(θ_r - θ)``, ``ω = k_ω α_r + θ̇_r`` outside the
     dead-band ``||F|| < F_db`` (``ω = 0`` inside), then the input limits.

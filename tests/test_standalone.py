@@ -1,0 +1,39 @@
+"""The repository stands alone: nothing in src/, docs/ or README.md points at documents that
+are not in it (the design notes the project started from)."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+OUTSIDE = re.compile(r"MATH\.md|SPEC §|shared/|SPEC\.md|DESIGN\.md")
+TEXT = {".py", ".md", ".j2", ".toml", ".txt", ".rst", ".json"}
+
+
+def _files() -> list[Path]:
+    out = [ROOT / "README.md"]
+    for top in ("src", "docs"):
+        out += [p for p in (ROOT / top).rglob("*")
+                if p.is_file() and p.suffix in TEXT and "__pycache__" not in p.parts]
+    return out
+
+
+def test_no_citation_outside_the_repository() -> None:
+    hits = [f"{p.relative_to(ROOT)}:{i}: {line.strip()[:80]}"
+            for p in _files()
+            for i, line in enumerate(p.read_text(errors="replace").splitlines(), 1)
+            if OUTSIDE.search(line)]
+    assert not hits, "\n".join(hits)
+
+
+def test_theory_page_carries_the_derivations_the_code_cites() -> None:
+    text = (ROOT / "docs" / "theory.md").read_text()
+    for section in ("## 4. Reaching laws", "### 4.1 Residual bands of the sampled loop",
+                    "## 11. Metrics and their windows", "## 14. Defaults of the paper scenarios",
+                    "## 15. Statistics and verdicts"):
+        assert section in text
+    cited = {m for p in _files() if p.suffix == ".py"
+             for m in re.findall(r"theory\.md §(\d+)", p.read_text())}
+    have = set(re.findall(r"^## (\d+)\.", text, flags=re.M))
+    assert cited <= have, cited - have
