@@ -19,8 +19,9 @@ small swarms.
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -31,12 +32,27 @@ Array = np.ndarray
 
 
 @dataclass(frozen=True)
+class Sample:
+    """What one pass over the pairs of positions ``p`` gives: the net repulsion ``force
+    (B, N, dim)``, the minimum pairwise distance ``min_distance (B,)`` where that pass found it
+    exactly (NaN where it could not: the caller asks the backend's ``min_distance``), and the
+    backend's neighbour structure ``cells`` (reused by other queries of the same ``p``)."""
+
+    force: Array
+    min_distance: Array
+    cells: object = None
+
+
+@dataclass(frozen=True)
 class Backend:
-    """A neighbour-search backend: three batched functions of positions ``(B, N, dim)``."""
+    """A neighbour-search backend: three batched functions of positions ``(B, N, dim)``, and
+    optionally ``sample(p, schedule, precision) -> Sample | None`` (``None``: not served, use
+    the three functions), one pass giving the repulsion and the minimum distance together."""
 
     repulsion: Callable[[Array, PiecewiseAffine], Array]
     neighbour_stats: Callable[[Array, float], tuple[Array, Array]]
     min_distance: Callable[[Array], Array]
+    sample: Callable[[Array, PiecewiseAffine, str], Sample | None] | None = None
 
 
 backends: Registry[Backend] = Registry("neighbour backend")
@@ -89,8 +105,27 @@ def _celllist_min_distance(p: Array) -> Array:
     return min_distance_celllist(p)
 
 
+def _celllist_sample(p: Array, schedule: PiecewiseAffine, precision: str) -> Sample | None:
+    """2-D swarms and tables of up to ``kernels.TUPLE_TABLE`` edges: the vectorised kernel
+    (:func:`uavswarm.kernels.field_2d`), whose pass also gives the exact minimum distance of
+    every member that has a pair within ``d_0`` (any pair within ``d_0`` is a candidate)."""
+    from uavswarm import kernels
+
+    if not kernels.vector_table_ok(schedule.edges, p.shape[-1]) or p.shape[-2] < 2:
+        return None
+    pb, _ = kernels._as_batch(p)
+    dtype = np.float32 if precision == "float32" else np.float64
+    force, dmin2, cells = kernels.field_2d(pb, schedule.edges, schedule.a, schedule.b, dtype)
+    bad = non_finite_members(pb)
+    force[bad] = np.nan
+    dmin = np.sqrt(dmin2)
+    dmin = np.where(bad, np.nan, np.where(dmin <= schedule.d0, dmin, np.nan))
+    lead = p.shape[:-2]
+    return Sample(force.reshape(p.shape), dmin.reshape(lead), cells)
+
+
 backends.register("celllist", Backend(_celllist_repulsion, _celllist_stats,
-                                      _celllist_min_distance))
+                                      _celllist_min_distance, _celllist_sample))
 
 
 def _compiled_allpairs_repulsion(p: Array, schedule: PiecewiseAffine) -> Array:
@@ -128,12 +163,59 @@ def neighbour_pairs(p: Array, d0: float, backend: str = "celllist") -> Array:
     return neighbour_pairs_celllist(pb, d0)
 
 
+PRECISIONS = ("float64", "float32")
+"""Arithmetic of the pair kernels: float64 (the default and the reference) or float32."""
+
+
+class _LastSample:
+    """The last :class:`Sample` a field computed, per thread, with a copy of its positions:
+    every query of the same positions in one control sample (the controller's repulsion, the
+    engine's minimum distance, neighbour statistics) reuses the one pass.  A hit needs equal
+    contents (``np.array_equal``), so a changed array is never served stale."""
+
+    def __init__(self) -> None:
+        self._local = threading.local()
+
+    def get(self, p: Array) -> Sample | None:
+        hit = getattr(self._local, "hit", None)
+        if hit is None:
+            return None
+        q, sample = hit
+        return sample if q.shape == p.shape and np.array_equal(q, p) else None
+
+    def put(self, p: Array, sample: Sample) -> Sample:
+        self._local.hit = (np.array(p, copy=True), sample)
+        return sample
+
+
 @dataclass(frozen=True)
 class PairField:
-    """The repulsive pair field of a swarm with coefficient schedule ``schedule``."""
+    """The repulsive pair field of a swarm with coefficient schedule ``schedule``.
+
+    ``precision``: ``"float64"`` (default, the reference arithmetic) or ``"float32"`` (the
+    vectorised cell-list kernel in single precision, twice the SIMD width; the error it costs
+    is measured in ``docs/performance.md``); other backends always compute in float64."""
 
     schedule: PiecewiseAffine
     backend: str = "auto"
+    precision: str = "float64"
+    _last: _LastSample = field(default_factory=_LastSample, compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.precision not in PRECISIONS:
+            raise ValueError(f"precision must be one of {PRECISIONS}, got {self.precision!r}")
+
+    def sample(self, p: Array) -> Sample | None:
+        """One pass over the pairs of ``p`` (repulsion and minimum distance together) where the
+        backend has one, shared by every query of the same positions; else ``None``."""
+        hit = self._last.get(p)
+        if hit is not None:
+            return hit
+        be = self._backend(p)
+        if be.sample is None:
+            return None
+        s = be.sample(p, self.schedule, self.precision)
+        return None if s is None else self._last.put(p, s)
 
     def _backend(self, p: Array) -> Backend:
         return backends[self.backend_for(p)]
@@ -153,7 +235,8 @@ class PairField:
         at the paper's settled density, not from the positions, so no member's start changes
         another's backend; a named backend is kept): every query of the run uses it."""
         batch = int(np.prod(p.shape[:-2])) if p.ndim > 2 else 1
-        return PairField(self.schedule, choose_backend(p.shape[-2], self.backend, batch))
+        return PairField(self.schedule, choose_backend(p.shape[-2], self.backend, batch),
+                         self.precision)
 
     def is_large(self, p: Array) -> bool:
         """True where the swarm ``p`` runs on a compiled backend; the controllers then use
@@ -163,7 +246,8 @@ class PairField:
     def repulsion(self, p: Array) -> Array:
         """``Σ_j η(d_ij) f(d_ij) n_ij`` for every UAV, ``(B, N, dim)``; NaN on every UAV of a
         batch member that holds a non-finite position (whatever the backend)."""
-        return self._backend(p).repulsion(p, self.schedule)
+        s = self.sample(p)
+        return s.force if s is not None else self._backend(p).repulsion(p, self.schedule)
 
     def neighbour_stats(self, p: Array) -> tuple[Array, Array]:
         """``(|R_i|, c_i)``: size and centroid of each repelling set (``c_i = p_i`` if empty)."""
@@ -171,7 +255,15 @@ class PairField:
 
     def min_distance(self, p: Array) -> Array:
         """``min_{i<j} d_ij`` per batch member, ``(B,)``; NaN for a member that holds a
-        non-finite position (whatever the backend)."""
+        non-finite position (whatever the backend).  Served from this sample's pass where the
+        repulsion of the same positions found it (exact), else computed."""
+        s = self._last.get(p)
+        if s is not None:
+            missing = np.isnan(s.min_distance) & ~non_finite_members(
+                p.reshape(-1, *p.shape[-2:])).reshape(s.min_distance.shape)
+            if not missing.any():
+                return s.min_distance
+            return np.where(missing, self._backend(p).min_distance(p), s.min_distance)
         return self._backend(p).min_distance(p)
 
 
@@ -265,7 +357,7 @@ def _threads() -> int:
 
 
 __all__ = [
-    "AUTO_NUMPY_WORK", "COMPILED", "COST_MODEL", "DEFAULT_WINDOW_UAVS", "WINDOW_CELLS",
-    "Backend", "PairField", "backend_cost_ms", "backends", "choose_backend",
-    "neighbour_pairs", "non_finite_members", "window_fraction",
+    "AUTO_NUMPY_WORK", "COMPILED", "COST_MODEL", "DEFAULT_WINDOW_UAVS", "PRECISIONS",
+    "WINDOW_CELLS", "Backend", "PairField", "Sample", "backend_cost_ms", "backends",
+    "choose_backend", "neighbour_pairs", "non_finite_members", "window_fraction",
 ]

@@ -29,7 +29,8 @@ Pair predicate, identical to the all-pairs backend
 The kernels live in submodules along their concerns -- :mod:`.common` (compile options, the
 compiled pair law, ``η`` look-up), :mod:`.cells` (cell-list construction), :mod:`.celllist`
 (pair kernels over cells), :mod:`.allpairs` (batches of small swarms, pair-distance sums),
-:mod:`.stage` (fused controller step, plant RK4) -- and are re-exported here.  This package is
+:mod:`.stage` (fused controller step, plant RK4), :mod:`.vector` (the vectorised 2-D cell-list
+repulsion, SoA, float64 or float32) -- and are re-exported here.  This package is
 the leaf layer beneath :mod:`uavswarm.pairs`: it imports only :mod:`uavswarm.fields` (the pair
 law).
 """
@@ -96,4 +97,12 @@ from uavswarm.kernels.stage import (  # noqa: F401
     double_integrator_rk4,
     mission_rk4,
     unicycle_rk4,
+)
+from uavswarm.kernels.vector import (  # noqa: F401
+    TUPLE_TABLE,
+    cell_starts,
+    dense_offsets,
+    field_2d,
+    repulsion_soa_2d,
+    vector_table_ok,
 )
