@@ -72,10 +72,10 @@ so the pair loop has no scalar remainder."""
 
 
 @njit(inline="always", **_VEC_OPTS)
-def _pairs_buffer(xi, yi, ti, bx, by, bfx, bfy, bmn, e, a, b, d0, inv_d0, one, zero):
+def _pairs_buffer(xi, yi, ti, nt, bx, by, bfx, bfy, bmn, e, a, b, d0, inv_d0, one, zero):
     """Forces of UAV ``(xi, yi)`` with the candidates of a buffer (``bx, by``, padded with far
-    slots): slots ``t > ti`` count (the buffer starts at the UAV's own cell, so ``t ≤ ti`` are
-    the UAV itself and the ones before it, each pair once).  Returns ``(Σ F_x, Σ F_y)`` on the
+    slots): slots ``ti < t < nt`` count (the buffer starts at the UAV's own cell, so ``t ≤ ti``
+    are the UAV itself and the ones before it, each pair once; ``t ≥ nt`` is padding).  Returns ``(Σ F_x, Σ F_y)`` on the
     UAV, subtracts each ``F`` from ``bfx, bfy`` (Newton's third law) and lowers ``bmn[t]`` to
     ``d²``; one square root and one division per slot, no data-dependent branch."""
     ax = zero
@@ -87,15 +87,15 @@ def _pairs_buffer(xi, yi, ti, bx, by, bfx, bfy, bmn, e, a, b, d0, inv_d0, one, z
         d = math.sqrt(d2)
         inv = one / d
         w = _pair_law(_eta_select(d, e, a, b), inv, inv_d0)
-        keep = (d <= d0) & (t > ti)
-        w = w if keep else zero
+        live = (t > ti) & (t < nt)
+        w = w if (d <= d0) & live else zero
         fx = w * dx
         fy = w * dy
         ax += fx
         ay += fy
         bfx[t] -= fx
         bfy[t] -= fy
-        bmn[t] = d2 if (d2 < bmn[t]) & (t > ti) else bmn[t]
+        bmn[t] = d2 if (d2 < bmn[t]) & live else bmn[t]
     return ax, ay
 
 
@@ -249,8 +249,8 @@ def repulsion_soa_2d(keys, xs, ys, ncell, starts, off, reach, e, a, b, d0, ox, o
                 vfy = bfy[:size]
                 vmn = bmn[:size]
                 for i in range(c_lo, c_hi):
-                    fx, fy = _pairs_buffer(xb[i], yb[i], i - c_lo, vx, vy, vfx, vfy, vmn, e, a,
-                                           b, d0, inv_d0, one, zero)
+                    fx, fy = _pairs_buffer(xb[i], yb[i], i - c_lo, total, vx, vy, vfx, vfy,
+                                           vmn, e, a, b, d0, inv_d0, one, zero)
                     oxb[i] += fx
                     oyb[i] += fy
                 for t in range(total):
