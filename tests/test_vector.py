@@ -10,8 +10,8 @@ import numba
 import numpy as np
 import pytest
 from hypothesis import given
-from test_neighbors import SETTINGS, _force_scale, cases
 
+from test_neighbors import SETTINGS, _force_scale, cases
 from uavswarm.fields import khatib_weight, make_schedule
 from uavswarm.pairs import PairField, backends
 
@@ -85,7 +85,8 @@ def test_float32_error() -> None:
     for k, e in enumerate(sch.edges[:-1]):
         for s, sign in enumerate((-1.0, 1.0)):
             base = np.array([250.0 + 20.0 * k, 250.0 + 20.0 * s])
-            p = np.concatenate([p, [[base, base + [e + sign * 1e-7, 0.0]]]], axis=1)
+            other = base + np.array([e + sign * 1e-7, 0.0])
+            p = np.concatenate([p, [[base, other]]], axis=1)
     f64 = PairField(sch, backend="celllist").repulsion(p)
     f32 = PairField(sch, backend="celllist", precision="float32").repulsion(p)
     err = np.linalg.norm(f32 - f64, axis=-1)[0]

@@ -42,7 +42,7 @@ def schedule_of(cfg: Scenario) -> PiecewiseAffine:
 
 
 def pair_field_of(cfg: Scenario) -> PairField:
-    return PairField(schedule_of(cfg), backend=cfg.field.backend)
+    return PairField(schedule_of(cfg), backend=cfg.field.backend, precision=cfg.precision)
 
 
 def seed_streams(seed: int, disturbance: bool = True

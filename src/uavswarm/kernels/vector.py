@@ -75,9 +75,10 @@ so the pair loop has no scalar remainder."""
 def _pairs_buffer(xi, yi, ti, nt, bx, by, bfx, bfy, bmn, e, a, b, d0, inv_d0, one, zero):
     """Forces of UAV ``(xi, yi)`` with the candidates of a buffer (``bx, by``, padded with far
     slots): slots ``ti < t < nt`` count (the buffer starts at the UAV's own cell, so ``t ≤ ti``
-    are the UAV itself and the ones before it, each pair once; ``t ≥ nt`` is padding).  Returns ``(Σ F_x, Σ F_y)`` on the
-    UAV, subtracts each ``F`` from ``bfx, bfy`` (Newton's third law) and lowers ``bmn[t]`` to
-    ``d²``; one square root and one division per slot, no data-dependent branch."""
+    are the UAV itself and the ones before it, each pair once; ``t ≥ nt`` is padding).
+    Returns ``(Σ F_x, Σ F_y)`` on the UAV, subtracts each ``F`` from ``bfx, bfy`` (Newton's
+    third law) and lowers ``bmn[t]`` to ``d²``; one square root and one division per slot, no
+    data-dependent branch."""
     ax = zero
     ay = zero
     for t in range(bx.size):
