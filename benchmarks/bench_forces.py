@@ -4,6 +4,7 @@ measured side by side in one process, forces checked equal."""
 
 from __future__ import annotations
 
+from dataclasses import replace
 from functools import partial
 from typing import Any
 
@@ -22,7 +23,10 @@ TC, N_SUB = 0.05, 4
 def package_step(ctrl: ClusterController, x: np.ndarray, state: dict) -> Any:
     """What ``engine.simulate`` does per control sample of the clustering stage: controller
     step (fused kernel on the large-swarm path), min-distance check, ``n_sub`` RK4 substeps of
-    the unicycle (``Unicycle.substeps``: compiled for large swarms)."""
+    the unicycle (``Unicycle.substeps``: compiled for large swarms).  A fresh copy of the field
+    per call, so a repeated call on the same ``x`` never reuses the previous call's pass (the
+    minimum distance does reuse the controller's, as in a run)."""
+    ctrl = replace(ctrl, field=replace(ctrl.field))
     u, state, _ = ctrl.step(state, 0.0, x[..., :2], x[..., 2])
     dmin = ctrl.field.min_distance(x[..., :2])
     d = np.zeros((*x.shape[:-1], 2))
@@ -50,7 +54,8 @@ def run(quick: bool = False) -> dict[str, Any]:
             rel_err = float(np.max(np.abs(f_us - f_ref)) / max(np.max(np.abs(f_ref)), 1e-300))
             assert rel_err < 1e-9, rel_err
             pairs = ref.n_pairs(p[0], sch.d0)
-            t_force = timeit(lambda p=p, field=field: field.repulsion(p), reps)
+            # a fresh field per call: repeated calls must not reuse the one-pass cache
+            t_force = timeit(lambda p=p, field=field: replace(field).repulsion(p), reps)
             t_force_ref = timeit(lambda p=p: ref.repulsion(p[0], sch.edges, sch.a, sch.b),
                                  ref_reps)
             t_step = timeit(partial(package_step, ctrl, x, state), reps)

@@ -199,7 +199,8 @@ class PairField:
     schedule: PiecewiseAffine
     backend: str = "auto"
     precision: str = "float64"
-    _last: _LastSample = field(default_factory=_LastSample, compare=False, repr=False)
+    _last: _LastSample = field(default_factory=_LastSample, init=False, compare=False,
+                               repr=False)
 
     def __post_init__(self) -> None:
         if self.precision not in PRECISIONS:

@@ -100,13 +100,13 @@ def _pairs_buffer(xi, yi, ti, nt, bx, by, bfx, bfy, bmn, e, a, b, d0, inv_d0, on
     return ax, ay
 
 
-@njit(parallel=True, cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def cell_starts(keys, ncell, off, starts):
     """CSR row pointers of every member whose grid is small enough for a dense table:
     ``starts[off[b] + c]`` is the first sorted slot of cell ``c`` (``off[b] = -1`` marks a
     member left to binary search).  ``off`` and ``starts`` come from :func:`dense_offsets`."""
     b_n, n = keys.shape
-    for bm in prange(b_n):
+    for bm in range(b_n):
         o = off[bm]
         if o < 0:
             continue
@@ -263,11 +263,11 @@ def repulsion_soa_2d(keys, xs, ys, ncell, starts, off, reach, e, a, b, d0, ox, o
                 c_lo = c_hi
 
 
-@njit(parallel=True, cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _unsort_soa(order, ox, oy, out):
     """``out[b, order[b, s]] = (ox[b, s], oy[b, s])`` as float64."""
     b_n, n = ox.shape
-    for bm in prange(b_n):
+    for bm in range(b_n):  # serial: a memory-bound copy, not worth waking the threads
         for s in range(n):
             i = order[bm, s]
             out[bm, i, 0] = ox[bm, s]
