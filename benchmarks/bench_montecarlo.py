@@ -19,9 +19,68 @@ REPEATS = 3
 """The batched run (auto backend) and VMAS's stepping are each timed this many times (median)."""
 
 
-def _cfg(duration: float, backend: str) -> Any:
+def _cfg(duration: float, backend: str, precision: str = "float64") -> Any:
     return load_scenario(preset="paper-cluster", overrides=[
-        f"time.duration={duration}", "time.record_every=10", f'field.backend="{backend}"'])
+        f"time.duration={duration}", "time.record_every=10", f'field.backend="{backend}"',
+        f'precision="{precision}"'])
+
+
+def _engine_run(cfg: Any, x0: np.ndarray) -> Any:
+    """The clustering stage of ``cfg`` from given initial states ``x0 (B, N, 3)`` (what
+    ``run_scenario`` does after drawing the seeded starts), for timing against the JAX peer,
+    which starts from the same arrays."""
+    from uavswarm.engine import Disturbance, simulate
+    from uavswarm.mission import pair_field_of, plant_of, stage_of
+
+    entry = stage_of(cfg)
+    plant = plant_of(cfg, entry)
+    field = pair_field_of(cfg).fixed_for(x0[..., :2])
+    ctrl = entry.controller(cfg, field)
+    return simulate(plant, lambda cs, t, x: ctrl.step(cs, t, x[..., :2], x[..., 2]),
+                    ctrl.init(x0[..., :2], x0[..., 2]), x0, Tc=cfg.time.Tc,
+                    n_steps=cfg.n_steps, rngs=[], disturbance=Disturbance(),
+                    min_distance=field.min_distance, d_s=cfg.field.d_s,
+                    record_every=cfg.time.record_every)
+
+
+def _jax_vs_engine(base: Any, x0: np.ndarray, ref_final: np.ndarray) -> dict[str, Any]:
+    """uavswarm's engine and the jitted JAX vmap from the same initial states, float64 and
+    float32, timed alternately (median of :data:`REPEATS`); final states compared."""
+    from uavswarm.mission import schedule_of
+
+    out: dict[str, Any] = {}
+    try:
+        import jax
+
+        from benchmarks.peers.jax_montecarlo import make_montecarlo
+    except ImportError as e:
+        return {"available": False, "reason": f"{type(e).__name__}: {e} (make bench-extra)"}
+    sch = schedule_of(base)
+    for prec in ("float64", "float32"):
+        cfg = _cfg(base.time.duration, "auto", prec)
+        t0 = time.perf_counter()
+        run, state, desc = make_montecarlo(x0, sch.edges, sch.a, sch.b, n_steps=base.n_steps,
+                                           tc=base.time.Tc, n_sub=base.time.n_sub, dtype=prec)
+        compile_s = time.perf_counter() - t0
+        res = _engine_run(cfg, x0)  # warm-up
+        t_us, t_jax = [], []
+        for _ in range(REPEATS):
+            t0 = time.perf_counter()
+            res = _engine_run(cfg, x0)
+            t_us.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            final = jax.block_until_ready(run(state))
+            t_jax.append(time.perf_counter() - t0)
+        xj = np.moveaxis(np.asarray(final[0], np.float64), -1, 0)
+        out[prec] = {"uavswarm_s": float(np.median(t_us)), "jax_s": float(np.median(t_jax)),
+                     "uavswarm_all": t_us, "jax_all": t_jax, "jax_compile_s": compile_s,
+                     "jax": desc, "speedup": float(np.median(t_jax) / np.median(t_us)),
+                     "final_x_max_diff_vs_float64_run": float(np.max(np.abs(
+                         res.x[:, -1, :, 0] - ref_final))),
+                     "jax_final_x_max_diff_vs_float64_run": float(np.max(np.abs(
+                         xj - ref_final)))}
+    out["available"] = True
+    return out
 
 
 def _vmas(n_envs: int, n_agents: int, n_steps: int, p0: np.ndarray, tc: float) -> dict | None:
@@ -144,6 +203,16 @@ def run(quick: bool = False) -> dict[str, Any]:
         # against VMAS's steps alone too (the stricter comparison)
         out["batched_vs_vmas"] = (vm["seconds"] + vm["setup_seconds"]) / t_batch
         out["batched_vs_vmas_steps_only"] = vm["seconds"] / t_batch
+    jx = _jax_vs_engine(base, x0, res_b.result.x[:, -1, :, 0])
+    out["jax"] = jx
+    if jx.get("available"):
+        for prec in ("float64", "float32"):
+            r = jx[prec]
+            rows.append([f"uavswarm engine from the same starts ({prec})", n_seeds, n_steps,
+                         r["uavswarm_s"], 1e6 * r["uavswarm_s"] / member_steps,
+                         t_loop / r["uavswarm_s"]])
+            rows.append([f"{r['jax']} from the same starts", n_seeds, n_steps, r["jax_s"],
+                         1e6 * r["jax_s"] / member_steps, t_loop / r["jax_s"]])
     cols = ["implementation", "seeds", "steps", "seconds", "µs / (seed·step)", "× vs loop"]
     print_table(f"Benchmark 2: Monte-Carlo, {n_seeds} seeds × 20 UAVs, clustering stage, "
                 f"{duration:g} s", cols, rows)
@@ -153,5 +222,14 @@ def run(quick: bool = False) -> dict[str, Any]:
               "steps alone")
     elif vm:
         print(f"VMAS not run: {vm.get('reason')}")
+    if jx.get("available"):
+        for prec in ("float64", "float32"):
+            sp = jx[prec]["speedup"]
+            word = f"{sp:.2f}× faster than" if sp >= 1 else f"{1 / sp:.2f}× slower than"
+            print(f"{prec}: uavswarm's engine {word} the jitted "
+                  f"JAX vmap (same starts; final x within "
+                  f"{jx[prec]['jax_final_x_max_diff_vs_float64_run']:.1e} m of ours in float64)")
+    else:
+        print(f"JAX peer not run: {jx.get('reason')}")
     out.update({"columns": cols, "table": rows})
     return out

@@ -12,13 +12,15 @@ from benchmarks.common import markdown_table
 
 def main(folder: str = "bench-results") -> None:
     out = Path(folder)
-    for name in ("forces", "montecarlo", "rl", "memory", "backends"):
+    for name in ("forces", "montecarlo", "rl", "memory", "backends", "peers", "million"):
         path = out / f"{name}.json"
         if path.exists():
             data = json.loads(path.read_text())
             print(f"### {name}\n")
             print(markdown_table(data["columns"], data["table"]))
             print()
+            if name == "peers":
+                print(f"float32 error: {data['float32_error']}\n")
     summ = out / "summary.json"
     if summ.exists():
         s = json.loads(summ.read_text())

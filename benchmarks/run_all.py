@@ -12,7 +12,15 @@ import argparse
 import time
 from pathlib import Path
 
-from benchmarks import bench_backends, bench_forces, bench_memory, bench_montecarlo, bench_rl
+from benchmarks import (
+    bench_backends,
+    bench_forces,
+    bench_memory,
+    bench_million,
+    bench_montecarlo,
+    bench_peers,
+    bench_rl,
+)
 from benchmarks.common import machine, write_json
 
 
@@ -70,8 +78,12 @@ def main(argv: list[str] | None = None) -> None:
     write_json(args.out, "montecarlo", {"machine": info, "quick": args.quick, **mc})
     rl = bench_rl.run(args.quick)
     write_json(args.out, "rl", {"machine": info, "quick": args.quick, **rl})
+    peers = bench_peers.run(args.quick)
+    write_json(args.out, "peers", {"machine": info, "quick": args.quick, **peers})
     mem = bench_memory.run(args.quick)
     write_json(args.out, "memory", {"machine": info, "quick": args.quick, **mem})
+    million = bench_million.run(args.quick)
+    write_json(args.out, "million", {"machine": info, "quick": args.quick, **million})
     plot = args.plot or (args.out / "bench-scaling.png" if args.quick
                          else Path("docs/img/bench-scaling.png"))
     plot_scaling(forces, plot)
@@ -81,6 +93,9 @@ def main(argv: list[str] | None = None) -> None:
                                      "seconds": total, "quick": args.quick, "plot": str(plot)})
     print(f"wrote {args.out}/{{forces,montecarlo,rl,memory,backends,summary}}.json and {plot} "
           f"in {total:.1f} s (load at end {info_end['load_avg_1_5_15']})")
+    names = "forces,backends,montecarlo,peers,memory,million,summary"
+    print(f"wrote {args.out}/{{{names}}}.json and {plot} in {total:.1f} s "
+          f"(load at end {info_end['load_avg_1_5_15']})")
 
 
 if __name__ == "__main__":

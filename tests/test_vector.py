@@ -11,18 +11,15 @@ import numpy as np
 import pytest
 from hypothesis import given
 
-from test_neighbors import SETTINGS, _force_scale, cases
+from test_neighbors import KINDS, SETTINGS, _force_scale, _layout, cases
 from uavswarm.fields import khatib_weight, make_schedule
 from uavswarm.pairs import PairField, backends
 
 ALL = backends["allpairs"]
 
 
-@SETTINGS
-@given(cases(max_n=400))
-def test_vector_path_matches_allpairs(case) -> None:
-    p, sch = case
-    field = PairField(sch, backend="celllist")
+def _check_against_allpairs(p: np.ndarray, sch, backend: str) -> None:
+    field = PairField(sch, backend=backend)
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         want = ALL.repulsion(p, sch)
         scale = _force_scale(p, sch)
@@ -35,6 +32,28 @@ def test_vector_path_matches_allpairs(case) -> None:
     bound = (1e-12 * np.broadcast_to(scale[..., None], want.shape) + 1e-300)[ok]
     assert np.all(err <= bound), float(np.max(err / bound))
     np.testing.assert_array_equal(got_min, want_min)  # exact: the same d, min of sqrt
+
+
+@pytest.mark.parametrize("backend", ["celllist", "compiled_allpairs"])
+@pytest.mark.parametrize("kind", KINDS)
+def test_vector_path_matches_allpairs(backend, kind) -> None:
+    """Every layout of the property tests (random, clustered, near-coincident, huge extent,
+    lattices at the edges), the paper's segmented schedule and a fixed one, batches of 2."""
+    rng = np.random.default_rng(KINDS.index(kind))
+    for sch in (make_schedule("segmented"), make_schedule("fixed")):
+        n = 300 if backend == "celllist" else 40
+        _check_against_allpairs(_layout(kind, rng, 2, n, 2, sch.d0), sch, backend)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("backend", ["celllist", "compiled_allpairs"])
+@SETTINGS
+@given(case=cases(max_n=400))
+def test_vector_path_matches_allpairs_property(backend, case) -> None:
+    p, sch = case
+    if backend == "compiled_allpairs":
+        p = p[..., :60, :]  # all pairs: small swarms
+    _check_against_allpairs(p, sch, backend)
 
 
 def test_vector_path_is_used_and_thread_count_free() -> None:

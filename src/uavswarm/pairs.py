@@ -146,8 +146,32 @@ def _compiled_allpairs_min_distance(p: Array) -> Array:
     return min_distance_allpairs(p)
 
 
+def _compiled_allpairs_sample(p: Array, schedule: PiecewiseAffine, precision: str
+                              ) -> Sample | None:
+    """2-D batches and tables of up to ``kernels.TUPLE_TABLE`` edges: the vectorised all-pairs
+    kernel (:func:`uavswarm.kernels.allpairs_soa_2d`), repulsion and exact minimum in one pass."""
+    from uavswarm import kernels
+
+    if not kernels.vector_table_ok(schedule.edges, p.shape[-1]) or p.shape[-2] < 2:
+        return None
+    pb, lead = kernels._as_batch_view(p)
+    t = np.float32 if precision == "float32" else np.float64
+    bad = non_finite_members(pb)
+    lo = np.where(bad[:, None], 0.0, pb.min(axis=1)).astype(t) if t == np.float32 else \
+        np.zeros((pb.shape[0], 2))
+    force = np.empty(pb.shape)
+    dmin2 = np.empty(pb.shape[0], dtype=t)
+    kernels.allpairs_soa_2d(pb, lo, tuple(t(v) for v in schedule.edges),
+                            tuple(t(v) for v in schedule.a), tuple(t(v) for v in schedule.b),
+                            t(schedule.d0), force, dmin2)
+    force[bad] = np.nan
+    dmin = np.where(bad, np.nan, np.sqrt(dmin2.astype(np.float64)))
+    return Sample(force.reshape(p.shape), dmin.reshape(lead))
+
+
 backends.register("compiled_allpairs", Backend(
-    _compiled_allpairs_repulsion, _compiled_allpairs_stats, _compiled_allpairs_min_distance))
+    _compiled_allpairs_repulsion, _compiled_allpairs_stats, _compiled_allpairs_min_distance,
+    _compiled_allpairs_sample))
 
 
 def neighbour_pairs(p: Array, d0: float, backend: str = "celllist") -> Array:

@@ -100,6 +100,7 @@ from uavswarm.kernels.stage import (  # noqa: F401
 )
 from uavswarm.kernels.vector import (  # noqa: F401
     TUPLE_TABLE,
+    allpairs_soa_2d,
     cell_starts,
     dense_offsets,
     field_2d,

@@ -85,7 +85,7 @@ def _pairs_buffer(xi, yi, ti, nt, bx, by, bfx, bfy, bmn, e, a, b, d0, inv_d0, on
         dx = xi - bx[t]
         dy = yi - by[t]
         d2 = dx * dx + dy * dy
-        d = math.sqrt(d2)
+        d = np.sqrt(d2)  # keeps float32 (math.sqrt would promote to float64)
         inv = one / d
         w = _pair_law(_eta_select(d, e, a, b), inv, inv_d0)
         live = (t > ti) & (t < nt)
@@ -169,7 +169,7 @@ def repulsion_soa_2d(keys, xs, ys, ncell, starts, off, reach, e, a, b, d0, ox, o
     there are no races and every sum is taken in a fixed order at any thread count."""
     b_n = xs.shape[0]
     zero = d0 - d0
-    one = zero + 1
+    one = d0 / d0  # of d0's dtype (zero + 1 would be float64)
     inv_d0 = one / d0
     far = zero + SENTINEL
     n_band = np.empty(b_n, dtype=np.int64)
@@ -315,3 +315,43 @@ def field_2d(pb: Array, edges: Array, a: Array, b: Array, dtype: type = np.float
     out = np.empty(pb.shape)
     _unsort_soa(order, ox, oy, out)
     return out, mn.min(axis=1).astype(np.float64), cells
+
+
+@njit(parallel=True, **_VEC_OPTS)
+def allpairs_soa_2d(p, lo, e, a, b, d0, out, dmin2):
+    """Batches of small 2-D swarms (Monte-Carlo), all pairs: per member the coordinates
+    ``p[m] - lo[m]`` go to SoA buffers of the kernel's dtype (that of ``d0``) padded to a
+    multiple of 8, and every UAV runs the branch-free loop of
+    :func:`_pairs_buffer` over the UAVs after it (each pair once); ``out (B, N, 2)`` float64
+    gets the repulsion, ``dmin2 (B,)`` the exact minimum squared distance.  ``p`` may be a
+    strided view (``x[..., :2]``); parallel over the members."""
+    b_n, n, _ = p.shape
+    zero = d0 - d0
+    one = d0 / d0  # of d0's dtype (zero + 1 would be float64)
+    inv_d0 = one / d0
+    far = zero + SENTINEL
+    size = (n + 7) // 8 * 8  # 8 lanes: small swarms waste less padding than with LANES
+    for m in prange(b_n):
+        bx = np.empty(size, dtype=lo.dtype)
+        by = np.empty(size, dtype=lo.dtype)
+        bfx = np.zeros(size, dtype=lo.dtype)
+        bfy = np.zeros(size, dtype=lo.dtype)
+        bmn = np.full(size, np.inf, dtype=lo.dtype)
+        for t in range(size):
+            if t < n:
+                bx[t] = p[m, t, 0] - lo[m, 0]
+                by[t] = p[m, t, 1] - lo[m, 1]
+            else:
+                bx[t] = far
+                by[t] = far
+        for i in range(n):
+            fx, fy = _pairs_buffer(bx[i], by[i], i, n, bx, by, bfx, bfy, bmn, e, a, b, d0,
+                                   inv_d0, one, zero)
+            bfx[i] += fx
+            bfy[i] += fy
+        best = np.inf
+        for t in range(n):
+            out[m, t, 0] = bfx[t]
+            out[m, t, 1] = bfy[t]
+            best = min(best, bmn[t])
+        dmin2[m] = best
