@@ -36,15 +36,18 @@ bench: $(STAMP)
 bench-quick: $(STAMP)
 	$(BIN)/python -m benchmarks.run_all --quick --out bench-results
 
-# The optional VMAS peer of the Monte-Carlo and RL benchmarks: torch 2.13.0 first (CPU build), then vmas,
-# so vmas's own `torch` requirement is already met and pip never fetches a CUDA build.
+# The optional peers of the benchmarks: VMAS (Monte-Carlo and RL benchmarks; torch 2.13.0 first, CPU build, then vmas, so vmas's
+# own `torch` requirement is already met and pip never fetches a CUDA build), and jax + jax-md
+# (the `jaxmd` extra; jax-md itself without its dependencies).  `make bench` runs each peer that
+# imports and says which are absent.
 # Where no CPU wheel of torch 2.13.0 is on the pip path, pass its index:
 #   make bench-extra TORCH_INDEX="--index-url https://download.pytorch.org/whl/cpu"
 TORCH_INDEX ?=
 bench-extra: $(STAMP)
 	$(BIN)/python -m pip install --quiet "torch==2.13.0" $(TORCH_INDEX)
 	$(BIN)/python -c 'import sys, torch; sys.exit(torch.version.cuda and "torch is a CUDA build: reinstall it with TORCH_INDEX=... (see the Makefile)")'
-	$(BIN)/python -m pip install --quiet -e ".[bench]"
+	$(BIN)/python -m pip install --quiet -e ".[bench,jaxmd]"
+	$(BIN)/python -m pip install --quiet --no-deps "jax-md==0.2.29"
 
 clean:
 	rm -rf out bench-results .pytest_cache .ruff_cache

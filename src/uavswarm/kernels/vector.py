@@ -32,8 +32,6 @@ Precision
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit, prange
 
