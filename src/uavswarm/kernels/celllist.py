@@ -11,10 +11,11 @@ from numba import njit, prange
 from uavswarm.kernels.cells import (
     CHUNKS,
     REACH,
-    _lower_bound,
     _stencil,
     _unsort_scalar,
     _unsort_vec,
+    band_items,
+    band_slots,
     build_cells,
     max_cells_per_axis,
 )
@@ -72,35 +73,17 @@ def _repulsion_newton_2d(keys, ps, ncell, reach, edges, a, b, lut, inv_bw, d0, o
     band's pairs ``(i, j > i)`` write only to its own rows and the ``reach`` rows after it, so the
     even bands of all members run in parallel, then the odd ones: no races, and every sum is
     accumulated in a fixed order (bit-reproducible whatever the thread count)."""
-    b_n = ps.shape[0]
     pre = d0 * d0 * (1.0 + 1e-9)
     inv_d0 = 1.0 / d0
-    n_band = np.empty(b_n, dtype=np.int64)
-    for bm in range(b_n):
-        n_band[bm] = (ncell[bm, 0] + reach - 1) // reach
     out_sorted[:] = 0.0
     for phase in range(2):
-        cnt = 0
-        for bm in range(b_n):
-            cnt += (n_band[bm] + 1 - phase) // 2
-        item_b = np.empty(cnt, dtype=np.int64)
-        item_r = np.empty(cnt, dtype=np.int64)
-        t = 0
-        for bm in range(b_n):
-            for band in range(phase, n_band[bm], 2):
-                item_b[t] = bm
-                item_r[t] = band * reach
-                t += 1
-        for it in prange(cnt):
+        item_b, item_r = band_items(ncell, reach, phase)
+        for it in prange(item_b.size):
             bm = item_b[it]
-            r0 = item_r[it]
-            r1 = min(r0 + reach, ncell[bm, 0])
             kb = keys[bm]
+            s_lo, s_hi = band_slots(kb, ncell[bm], item_r[it], reach)
             pb = ps[bm]
             ob = out_sorted[bm]
-            row = ncell[bm, 1]
-            s_lo = _lower_bound(kb, r0 * row)
-            s_hi = _lower_bound(kb, r1 * row)
             ranges = np.empty((2 * reach + 1, 2), dtype=np.int64)
             cur = np.int64(-1)
             m = 0

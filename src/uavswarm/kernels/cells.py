@@ -155,6 +155,35 @@ def build_cells(p, r):
     return keys, order, ps, ncell, cell_b, cell_lo, cell_hi, max_occ
 
 
+@njit(**_OPTS)
+def band_items(ncell, reach, phase):
+    """The row bands of one phase of the 2-D Newton kernels: rows of every member are cut into
+    bands of ``reach`` rows; phase 0 lists the even bands of all members, phase 1 the odd ones,
+    as ``(member, first row)`` arrays (bands of one phase never write to the same rows)."""
+    b_n = ncell.shape[0]
+    n_band = np.empty(b_n, dtype=np.int64)
+    cnt = 0
+    for bm in range(b_n):
+        n_band[bm] = (ncell[bm, 0] + reach - 1) // reach
+        cnt += (n_band[bm] + 1 - phase) // 2
+    item_b = np.empty(cnt, dtype=np.int64)
+    item_r = np.empty(cnt, dtype=np.int64)
+    t = 0
+    for bm in range(b_n):
+        for band in range(phase, n_band[bm], 2):
+            item_b[t] = bm
+            item_r[t] = band * reach
+            t += 1
+    return item_b, item_r
+
+
+@njit(inline="always", **_OPTS)
+def band_slots(kb, ncell_b, r0, reach):
+    """Sorted slots ``[lo, hi)`` of the band of ``reach`` rows starting at row ``r0``."""
+    r1 = min(r0 + reach, ncell_b[0])
+    return _lower_bound(kb, r0 * ncell_b[1]), _lower_bound(kb, r1 * ncell_b[1])
+
+
 @njit(inline="always", **_OPTS)
 def _lower_bound(a, x):
     lo = 0

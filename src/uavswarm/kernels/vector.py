@@ -35,7 +35,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from uavswarm.kernels.cells import _lower_bound, _stencil
+from uavswarm.kernels.cells import _stencil, band_items, band_slots
 from uavswarm.kernels.common import _pair_law
 
 Array = np.ndarray
@@ -148,6 +148,15 @@ def _stencil_rows(kb, starts, o, ncell_b, key, reach, ranges):
     return m
 
 
+@njit(inline="always", **_VEC_OPTS)
+def _buffers(cap, like):
+    """Candidate buffers of ``cap`` slots: coordinates, forces and minima of ``like``'s dtype,
+    and the sorted slot of each candidate."""
+    t = like.dtype
+    return (np.empty(cap, dtype=t), np.empty(cap, dtype=t), np.empty(cap, dtype=t),
+            np.empty(cap, dtype=t), np.empty(cap, dtype=t), np.empty(cap, dtype=np.int64))
+
+
 @njit(parallel=True, **_VEC_OPTS)
 def repulsion_soa_2d(keys, xs, ys, ncell, starts, off, reach, e, a, b, d0, ox, oy, mn):
     """2-D repulsion over the cell list, each pair once (Newton's third law), SoA and branch
@@ -165,50 +174,27 @@ def repulsion_soa_2d(keys, xs, ys, ncell, starts, off, reach, e, a, b, d0, ox, o
     Rows of cells are cut into bands of ``reach`` rows: the even bands of all members run in
     parallel, then the odd ones (a band writes only to its rows and the next ``reach``), so
     there are no races and every sum is taken in a fixed order at any thread count."""
-    b_n = xs.shape[0]
     zero = d0 - d0
     one = d0 / d0  # of d0's dtype (zero + 1 would be float64)
     inv_d0 = one / d0
     far = zero + SENTINEL
-    n_band = np.empty(b_n, dtype=np.int64)
-    for bm in range(b_n):
-        n_band[bm] = (ncell[bm, 0] + reach - 1) // reach
     ox[:] = zero
     oy[:] = zero
     mn[:] = np.inf
     for phase in range(2):
-        cnt = 0
-        for bm in range(b_n):
-            cnt += (n_band[bm] + 1 - phase) // 2
-        item_b = np.empty(cnt, dtype=np.int64)
-        item_r = np.empty(cnt, dtype=np.int64)
-        t = 0
-        for bm in range(b_n):
-            for band in range(phase, n_band[bm], 2):
-                item_b[t] = bm
-                item_r[t] = band * reach
-                t += 1
-        for it in prange(cnt):
+        item_b, item_r = band_items(ncell, reach, phase)
+        for it in prange(item_b.size):
             bm = item_b[it]
-            r0 = item_r[it]
-            r1 = min(r0 + reach, ncell[bm, 0])
             kb = keys[bm]
+            s_lo, s_hi = band_slots(kb, ncell[bm], item_r[it], reach)
             xb = xs[bm]
             yb = ys[bm]
             oxb = ox[bm]
             oyb = oy[bm]
             mnb = mn[bm]
-            row = ncell[bm, 1]
-            s_lo = _lower_bound(kb, r0 * row)
-            s_hi = _lower_bound(kb, r1 * row)
             ranges = np.empty((2 * reach + 1, 2), dtype=np.int64)
             cap = 4 * LANES
-            bx = np.empty(cap, dtype=xs.dtype)
-            by = np.empty(cap, dtype=xs.dtype)
-            bfx = np.empty(cap, dtype=xs.dtype)
-            bfy = np.empty(cap, dtype=xs.dtype)
-            bmn = np.empty(cap, dtype=xs.dtype)
-            bj = np.empty(cap, dtype=np.int64)
+            bx, by, bfx, bfy, bmn, bj = _buffers(cap, xs)
             c_lo = s_lo
             while c_lo < s_hi:
                 key = kb[c_lo]
@@ -222,12 +208,7 @@ def repulsion_soa_2d(keys, xs, ys, ncell, starts, off, reach, e, a, b, d0, ox, o
                 size = (total + LANES - 1) // LANES * LANES
                 if size > cap:
                     cap = 2 * size
-                    bx = np.empty(cap, dtype=xs.dtype)
-                    by = np.empty(cap, dtype=xs.dtype)
-                    bfx = np.empty(cap, dtype=xs.dtype)
-                    bfy = np.empty(cap, dtype=xs.dtype)
-                    bmn = np.empty(cap, dtype=xs.dtype)
-                    bj = np.empty(cap, dtype=np.int64)
+                    bx, by, bfx, bfy, bmn, bj = _buffers(cap, xs)
                 u = 0
                 for q in range(m):
                     for j in range(max(ranges[q, 0], c_lo), ranges[q, 1]):
