@@ -283,6 +283,8 @@ class PairField:
         non-finite position (whatever the backend).  Served from this sample's pass where the
         repulsion of the same positions found it (exact), else computed."""
         s = self._last.get(p)
+        if s is not None and not np.isnan(s.min_distance).any():
+            return s.min_distance
         if s is not None:
             missing = np.isnan(s.min_distance) & ~non_finite_members(
                 p.reshape(-1, *p.shape[-2:])).reshape(s.min_distance.shape)
