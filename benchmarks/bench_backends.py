@@ -3,8 +3,9 @@
 For batches of ``B`` swarms of ``N`` UAVs on a jittered lattice at three spacings (the paper's
 2.5 m, the sparse 4.5 m, and a *compact* swarm whose extent is below the cutoff ``d_0``,
 where every pair interacts and a grid cannot prune), time what the engine asks of the pair
-field per control sample: one repulsion plus one minimum distance, on every backend (forces
-checked equal).  Report the fastest, the auto choice and its regret ``t_auto / t_best``.  The
+field per control sample: one repulsion plus one minimum distance, on every backend, through
+``PairField`` as a run does (so the 2-D vectorised one-pass kernels where a backend has them;
+forces checked equal).  Report the fastest, the auto choice and its regret ``t_auto / t_best``.  The
 constants of :data:`uavswarm.pairs.COST_MODEL` are a fit to this table.
 
     .venv/bin/python -m benchmarks.bench_backends [--quick]
@@ -19,7 +20,7 @@ import numpy as np
 
 from benchmarks.common import jittered_lattice, print_table, timeit
 from uavswarm.fields import make_schedule
-from uavswarm.pairs import backends, choose_backend
+from uavswarm.pairs import PairField, backends, choose_backend
 
 SPACINGS = {"paper": 2.5, "sparse": 4.5, "compact": None}
 """Lattice pitch [m]; ``None``: a pitch that puts the whole swarm inside ``0.7 d_0``."""
@@ -49,11 +50,11 @@ def run(quick: bool = False) -> dict[str, Any]:
             for name in ("allpairs", "compiled_allpairs", "celllist"):
                 if name == "allpairs" and b * n * n > NUMPY_MAX_WORK:
                     continue
-                be = backends[name]
 
-                def call(be: Any = be, p: np.ndarray = p) -> None:
-                    be.repulsion(p, sch)
-                    be.min_distance(p)
+                def call(name: str = name, p: np.ndarray = p) -> None:
+                    field = PairField(sch, backend=name)  # fresh: no pass reused across calls
+                    field.repulsion(p)
+                    field.min_distance(p)  # from the same pass where the backend has one
 
                 times[name] = timeit(call, 3 if quick else 5, min_time=0.05)["wall_s"] * 1e3
             auto = choose_backend(n, "auto", b, p=p, cutoff=sch.d0)
