@@ -40,3 +40,9 @@ def test_quick_benchmarks_run_and_check_themselves(tmp_path: Path) -> None:
     assert choice["rows"] and all(r["force_rel_err"] < 1e-9 for r in choice["rows"])
     # the auto choice is always one of the timed backends, timed no faster than the fastest
     assert all(1.0 <= r["regret"] < float("inf") for r in choice["rows"])
+    peers = json.loads((out / "peers.json").read_text())
+    assert "uavswarm force float64" in peers["times"]
+    assert peers.get("c_rel_err", 0.0) < 1e-9  # the plain C reference agrees where it ran
+    assert peers["float32_error"]["rel_err_median"] < 1e-4
+    million = json.loads((out / "million.json").read_text())
+    assert million["runs"][0]["peak_rss_mb"] > 0 and million["runs"][0]["per_sample_s"] > 0
