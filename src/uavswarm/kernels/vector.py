@@ -64,6 +64,9 @@ SENTINEL = 1e18
 """Coordinate of the padding slots of a candidate buffer: farther than any cutoff, finite in
 float32 (its square does not overflow)."""
 
+CHUNKS_SMALL = 64
+"""The all-pairs kernel processes the members in this many contiguous chunks."""
+
 LANES = 16
 """Candidate buffers are padded to a multiple of this (the widest float32 vector of AVX-512),
 so the pair loop has no scalar remainder."""
@@ -310,27 +313,28 @@ def allpairs_soa_2d(p, lo, e, a, b, d0, out, dmin2):
     inv_d0 = one / d0
     far = zero + SENTINEL
     size = (n + 7) // 8 * 8  # 8 lanes: small swarms waste less padding than with LANES
-    for m in prange(b_n):
-        bx = np.empty(size, dtype=lo.dtype)
-        by = np.empty(size, dtype=lo.dtype)
-        bfx = np.zeros(size, dtype=lo.dtype)
-        bfy = np.zeros(size, dtype=lo.dtype)
-        bmn = np.full(size, np.inf, dtype=lo.dtype)
-        for t in range(size):
-            if t < n:
-                bx[t] = p[m, t, 0] - lo[m, 0]
-                by[t] = p[m, t, 1] - lo[m, 1]
-            else:
-                bx[t] = far
-                by[t] = far
-        for i in range(n):
-            fx, fy = _pairs_buffer(bx[i], by[i], i, n, bx, by, bfx, bfy, bmn, e, a, b, d0,
-                                   inv_d0, one, zero)
-            bfx[i] += fx
-            bfy[i] += fy
-        best = np.inf
-        for t in range(n):
-            out[m, t, 0] = bfx[t]
-            out[m, t, 1] = bfy[t]
-            best = min(best, bmn[t])
-        dmin2[m] = best
+    n_chunk = min(b_n, CHUNKS_SMALL)
+    for ch in prange(n_chunk):  # buffers allocated once per chunk of members
+        bx, by, bfx, bfy, bmn, _ = _buffers(size, lo)
+        for m in range(ch * b_n // n_chunk, (ch + 1) * b_n // n_chunk):
+            for t in range(size):
+                if t < n:
+                    bx[t] = p[m, t, 0] - lo[m, 0]
+                    by[t] = p[m, t, 1] - lo[m, 1]
+                else:
+                    bx[t] = far
+                    by[t] = far
+                bfx[t] = zero
+                bfy[t] = zero
+                bmn[t] = np.inf
+            for i in range(n):
+                fx, fy = _pairs_buffer(bx[i], by[i], i, n, bx, by, bfx, bfy, bmn, e, a, b, d0,
+                                       inv_d0, one, zero)
+                bfx[i] += fx
+                bfy[i] += fy
+            best = np.inf
+            for t in range(n):
+                out[m, t, 0] = bfx[t]
+                out[m, t, 1] = bfy[t]
+                best = min(best, bmn[t])
+            dmin2[m] = best
