@@ -39,6 +39,8 @@ FLOAT_KEYS = [k for k, a in leaf_annotations().items() if a in (float, float | N
 INT_KEYS = ["n_agents", "seed", "field.n_segments", "time.n_sub", "time.record_every",
             "output.keep_every"]
 BOOL_KEYS = ["cluster.v_nonneg", "output.plots"]
+#: keys whose default is +inf: there inf means "no limit" (and must round-trip); nan/-inf do not
+NO_LIMIT_KEYS = {k for k, d, _ in schema_rows() if d in ("inf", "`inf`", "math.inf")}
 TABLES = ["initial", "field", "cruise", "cluster", "apf", "baseline", "mission", "time",
           "disturbance", "metrics", "output"]
 MARKUP = ["[/x]", "[/]", "[red]evil", "[bold]", "[link=file:///etc]x[/link]", "[[/]]", "\\[x]"]
@@ -55,6 +57,7 @@ def test_key_lists_follow_the_schema():
     keys = {k for k, _, _ in schema_rows()}
     assert set(FLOAT_KEYS) <= keys and set(INT_KEYS) <= keys and set(BOOL_KEYS) <= keys
     assert len(FLOAT_KEYS) >= 30  # every float key, from the schema itself
+    assert {"apf.a_max", "cluster.v_rate_max"} <= NO_LIMIT_KEYS
 
 
 def assert_one_line(msg: str) -> None:
@@ -91,9 +94,9 @@ def kv(key: str, value: str) -> str:
 
 
 bad_assignments = st.one_of(
-    # 3. NaN and ±inf in every float key (apf.a_max: inf means "no limit", nan/-inf do not)
+    # 3. NaN and ±inf in every float key (where the default is inf, inf means "no limit")
     st.tuples(st.sampled_from(FLOAT_KEYS), nonfinite).filter(
-        lambda t: not (t[0] == "apf.a_max" and t[1] == math.inf)).map(
+        lambda t: not (t[0] in NO_LIMIT_KEYS and t[1] == math.inf)).map(
         lambda t: (t[0], toml_value(t[1]))),
     st.tuples(st.sampled_from(["initial.center", "field.p_o"]), nonfinite).map(
         lambda t: (t[0], toml_value([t[1], 0.0]))),
