@@ -77,7 +77,7 @@ def _repulsion_newton_2d(keys, ps, ncell, reach, edges, a, b, lut, inv_bw, d0, o
     inv_d0 = 1.0 / d0
     out_sorted[:] = 0.0
     for phase in range(2):
-        item_b, item_r = band_items(ncell, reach, phase)
+        item_b, item_r = band_items(keys, ncell, reach, phase)
         for it in prange(item_b.size):
             bm = item_b[it]
             kb = keys[bm]

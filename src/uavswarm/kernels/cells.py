@@ -156,24 +156,39 @@ def build_cells(p, r):
 
 
 @njit(**_OPTS)
-def band_items(ncell, reach, phase):
+def band_items(keys, ncell, reach, phase):
     """The row bands of one phase of the 2-D Newton kernels: rows of every member are cut into
     bands of ``reach`` rows; phase 0 lists the even bands of all members, phase 1 the odd ones,
-    as ``(member, first row)`` arrays (bands of one phase never write to the same rows)."""
-    b_n = ncell.shape[0]
-    n_band = np.empty(b_n, dtype=np.int64)
+    as ``(member, first row)`` arrays (bands of one phase never write to the same rows).
+
+    Only the bands that hold a UAV are listed (an empty band has nothing to do), found from the
+    sorted keys ``(B, N)``: the work is O(N) per member, not O(rows) -- a member whose bounding
+    box spans 10¹⁵ m has up to 2²⁸ rows, which took seconds to walk."""
+    b_n, n = keys.shape
     cnt = 0
     for bm in range(b_n):
-        n_band[bm] = (ncell[bm, 0] + reach - 1) // reach
-        cnt += (n_band[bm] + 1 - phase) // 2
+        per_band = ncell[bm, 1] * reach
+        last = np.int64(-1)
+        for s in range(n):
+            band = keys[bm, s] // per_band
+            if band != last:
+                if band % 2 == phase:
+                    cnt += 1
+                last = band
     item_b = np.empty(cnt, dtype=np.int64)
     item_r = np.empty(cnt, dtype=np.int64)
     t = 0
     for bm in range(b_n):
-        for band in range(phase, n_band[bm], 2):
-            item_b[t] = bm
-            item_r[t] = band * reach
-            t += 1
+        per_band = ncell[bm, 1] * reach
+        last = np.int64(-1)
+        for s in range(n):
+            band = keys[bm, s] // per_band
+            if band != last:
+                if band % 2 == phase:
+                    item_b[t] = bm
+                    item_r[t] = band * reach
+                    t += 1
+                last = band
     return item_b, item_r
 
 

@@ -185,7 +185,7 @@ def repulsion_soa_2d(keys, xs, ys, ncell, starts, off, reach, e, a, b, d0, ox, o
     oy[:] = zero
     mn[:] = np.inf
     for phase in range(2):
-        item_b, item_r = band_items(ncell, reach, phase)
+        item_b, item_r = band_items(keys, ncell, reach, phase)
         for it in prange(item_b.size):
             bm = item_b[it]
             kb = keys[bm]
