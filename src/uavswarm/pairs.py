@@ -205,11 +205,31 @@ class _LastSample:
         if hit is None:
             return None
         q, sample = hit
-        return sample if q.shape == p.shape and np.array_equal(q, p) else None
+        if q.shape != p.shape:
+            return None
+        if p.ndim == 3 and p.dtype == np.float64:
+            from uavswarm.kernels import same_contents
+
+            return sample if same_contents(q, p) else None  # no temporaries
+        return sample if np.array_equal(q, p) else None
 
     def put(self, p: Array, sample: Sample) -> Sample:
-        self._local.hit = (np.array(p, copy=True), sample)
+        hit = getattr(self._local, "hit", None)
+        if hit is not None and hit[0].shape == p.shape and hit[0].dtype == p.dtype:
+            q = hit[0]  # private to this cache: refilled in place (no new pages to fault in)
+            np.copyto(q, p)
+        else:
+            q = np.array(p, copy=True)
+        self._local.hit = (q, sample)
         return sample
+
+
+def _lane_table(schedule: PiecewiseAffine, precision: str) -> tuple:
+    """:meth:`PairField.lane_table` of a schedule (``b = None`` where every ``b_k = 0``)."""
+    t = np.float32 if precision == "float32" else np.float64
+    b = None if not np.any(schedule.b) else tuple(t(v) for v in schedule.b)
+    return (tuple(t(v) for v in schedule.edges), tuple(t(v) for v in schedule.a), b,
+            t(schedule.d0), np.empty(0, t))
 
 
 @dataclass(frozen=True)
@@ -225,6 +245,7 @@ class PairField:
     precision: str = "float64"
     _last: _LastSample = field(default_factory=_LastSample, init=False, compare=False,
                                repr=False)
+    _tables: dict = field(default_factory=dict, init=False, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         if self.precision not in PRECISIONS:
@@ -244,6 +265,31 @@ class PairField:
 
     def _backend(self, p: Array) -> Backend:
         return backends[self.backend_for(p)]
+
+    def remember(self, p: Array, sample: Sample) -> Sample:
+        """Keep ``sample``, computed by a caller's own pass over the pairs of ``p`` (a fused
+        controller kernel), for the other queries of the same positions."""
+        return self._last.put(p, sample)
+
+    def lane_table(self, p: Array) -> tuple | None:
+        """``(edges, a, b, d_0, proto)`` in the field's precision (tuples and scalars of its
+        dtype, ``proto`` an empty array of it) for the lane kernels of
+        :mod:`uavswarm.kernels.lanes`, where they serve ``p``: 2-D batches ``(B, N, 2)`` with
+        ``N ≥ 2`` on the ``compiled_allpairs`` backend and a table of at most
+        ``kernels.TUPLE_TABLE`` edges; else ``None``.  ``b`` is ``None`` for a
+        piecewise-constant table (the kernels then skip its select chain, bit-identical)."""
+        if p.ndim != 3 or p.shape[-1] != 2 or p.shape[-2] < 2:
+            return None
+        if self.backend_for(p) != "compiled_allpairs":
+            return None
+        from uavswarm import kernels
+
+        if not kernels.vector_table_ok(self.schedule.edges, 2):
+            return None
+        hit = self._tables.get(self.precision)
+        if hit is None:
+            hit = self._tables[self.precision] = _lane_table(self.schedule, self.precision)
+        return hit
 
     def backend_for(self, p: Array) -> str:
         """The backend name the field uses for positions ``p (..., N, dim)``."""

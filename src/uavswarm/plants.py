@@ -261,11 +261,13 @@ class Unicycle(PlantBase):
         return unicycle_actuate(u, gain, limit)
 
     def _compiled(self, x: Array, u: Any, d: Array, h: float, n_sub: int) -> Array:
-        """:func:`kernels.unicycle_rk4`: the RK4 stages of :meth:`rhs`, compiled."""
+        """:func:`kernels.unicycle_rk4_lanes`: the RK4 stages of :meth:`rhs`, compiled, the
+        loop over UAVs vectorised (branch-free ``sin``/``cos``, equal to the C library's to
+        1 ulp)."""
         from uavswarm import kernels
 
         out = np.empty_like(x)
-        kernels.unicycle_rk4(np.ascontiguousarray(x), np.ascontiguousarray(u, dtype=float),
+        kernels.unicycle_rk4_lanes(np.ascontiguousarray(x), np.ascontiguousarray(u, dtype=float),
                              np.ascontiguousarray(d, dtype=float), h, n_sub, out)
         return out
 

@@ -24,7 +24,7 @@ import numpy as np
 from uavswarm.control.cruise import wrap
 from uavswarm.fields import attraction, khatib_weight, pair_geometry, pair_jacobian
 from uavswarm.models import clip_unicycle
-from uavswarm.pairs import PairField
+from uavswarm.pairs import PairField, Sample
 from uavswarm.sensing import with_sensed_field
 
 Array = np.ndarray
@@ -161,21 +161,34 @@ class ClusterController:
 
     def _step_p_fused(self, state: dict[str, Array], p: Array, theta: Array
                       ) -> tuple[Array, dict[str, Array], dict[str, Any]]:
-        """The form-P step above as one compiled kernel (:func:`kernels.cluster_step_p`, which
-        also adds the attraction to the repulsion): same equations, used on the large-swarm path
-        (tested equal to the NumPy code)."""
+        """The form-P step above as one compiled kernel, used on the compiled backends (tested
+        equal to the NumPy code): for batches of small 2-D swarms the lane kernel
+        (:func:`kernels.cluster_sample_lanes`: the pair pass and the laws in one, the members
+        in SIMD lanes; its repulsion and minimum distance are kept for the engine's queries of
+        the same positions), else the field's repulsion and :func:`kernels.cluster_step_p`."""
         from uavswarm import kernels
 
-        f_rep = self.field.repulsion(p)
         shape = theta.shape
         theta_r, alpha_r = np.empty(shape), np.empty(shape)
         active = np.empty(shape, dtype=bool)
         force = np.empty(p.shape)
         vw = np.empty((*shape, 2))
-        kernels.cluster_step_p(f_rep, p, np.asarray(self.p_o, np.float64), float(self.k_a),
-                               theta, state["theta_r"], state["valid"], self.k, self.k_omega,
-                               self.v_max, self.omega_max, self.v_nonneg, self.force_deadband,
-                               self.Tc, force, vw, theta_r, alpha_r, active)
+        p_o = np.asarray(self.p_o, np.float64)
+        table = self.field.lane_table(p)
+        if table is not None:
+            f_rep = np.empty(p.shape)
+            dmin2 = np.empty(shape[0])
+            kernels.cluster_sample_lanes(
+                p, theta, state["theta_r"], state["valid"], *table, p_o, float(self.k_a),
+                self.k, self.k_omega, self.v_max, self.omega_max, self.v_nonneg,
+                self.force_deadband, self.Tc, f_rep, force, vw, theta_r, alpha_r, active, dmin2)
+            self.field.remember(p, Sample(f_rep, np.sqrt(dmin2)))
+        else:
+            f_rep = self.field.repulsion(p)
+            kernels.cluster_step_p(f_rep, p, p_o, float(self.k_a), theta, state["theta_r"],
+                                   state["valid"], self.k, self.k_omega, self.v_max,
+                                   self.omega_max, self.v_nonneg, self.force_deadband, self.Tc,
+                                   force, vw, theta_r, alpha_r, active)
         v = vw[..., 0]
         new = {"theta_r": theta_r, "valid": active, "v": v}
         signals = {"force": force, "alpha_r": alpha_r, "v_cmd": v, "omega_cmd": vw[..., 1]}

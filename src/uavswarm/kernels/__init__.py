@@ -30,9 +30,11 @@ The kernels live in submodules along their concerns -- :mod:`.common` (compile o
 compiled pair law, ``η`` look-up), :mod:`.cells` (cell-list construction), :mod:`.celllist`
 (pair kernels over cells), :mod:`.allpairs` (batches of small swarms, pair-distance sums),
 :mod:`.stage` (fused controller step, plant RK4), :mod:`.vector` (the vectorised 2-D cell-list
-repulsion, SoA, float64 or float32) -- and are re-exported here.  This package is
-the leaf layer beneath :mod:`uavswarm.pairs`: it imports only :mod:`uavswarm.fields` (the pair
-law).
+repulsion, SoA, float64 or float32), :mod:`.lanes` (batches of small swarms with the members
+in SIMD lanes: the clustering stage's control sample and the unicycle's RK4) and :mod:`.trig`
+(branch-free ``sin``/``cos``/``atan2``/``wrap`` that vectorise) -- and are re-exported here.
+This package is the leaf layer beneath :mod:`uavswarm.pairs`: it imports only
+:mod:`uavswarm.fields` (the pair law).
 """
 
 from __future__ import annotations
@@ -88,6 +90,12 @@ from uavswarm.kernels.common import (  # noqa: F401
     _eta,
     _pair_law,
     schedule_lut,
+)
+from uavswarm.kernels.lanes import (  # noqa: F401
+    LANES,
+    cluster_sample_lanes,
+    same_contents,
+    unicycle_rk4_lanes,
 )
 from uavswarm.kernels.stage import (  # noqa: F401
     _di_rk4,

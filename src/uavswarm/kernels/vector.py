@@ -50,8 +50,15 @@ schedule has 8, fixed and continuous 1); longer tables fall back to the scalar k
 @njit(inline="always", **_VEC_OPTS)
 def _eta_select(d, e, a, b):
     """``η(d) = a_k + b_k d`` with ``k = #{e < d}`` (for ``d ≤ d_0``), branch free: a chain of
-    selects over the tuple table (unrolled at compile time)."""
+    selects over the tuple table (unrolled at compile time).  ``b = None`` stands for a
+    piecewise-constant table (every ``b_k = 0``, as the paper's segmented schedule): numba
+    compiles that case without the ``b`` chain, and ``η = a_k`` is bit-identical to ``a_k +
+    0·d`` wherever the pair counts (``d ≤ d_0``)."""
     ea = a[0]
+    if b is None:
+        for q in range(1, len(e)):
+            ea = a[q] if d > e[q - 1] else ea
+        return ea
     eb = b[0]
     for q in range(1, len(e)):
         c = d > e[q - 1]
