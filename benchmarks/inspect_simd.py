@@ -1,7 +1,11 @@
 """What numba emits for the pair loop of the vectorised cell-list kernel
 (:func:`uavswarm.kernels.vector._pairs_buffer`): compiles it standalone (float64 and float32,
 the paper's 8-edge schedule) and counts the vector and scalar instructions of interest in the
-generated assembly, then times it per candidate slot.
+generated assembly, then times it per candidate slot.  Then the same counts for the lane
+kernels of batches of small swarms (:mod:`uavswarm.kernels.lanes`: the control sample and the
+unicycle RK4, compiled serially and uncached so their assembly can be read) -- packed square
+roots, divisions and compares are the vectorised pair and law loops; the scalar ones left are
+the fix-up passes and loop remainders.
 
     .venv/bin/python -m benchmarks.inspect_simd [--dump DIR]
 """
@@ -24,6 +28,7 @@ PATTERNS = {
     "packed div (ymm)": r"vdivp[sd]\s+%ymm", "packed div (zmm)": r"vdivp[sd]\s+%zmm",
     "scalar sqrt": r"vsqrts[sd]", "scalar div": r"vdivs[sd]", "gathers": r"vgather",
     "packed compares": r"vcmp\w*p[sd]", "blends/masked moves": r"vblendvp[sd]|vblendmp[sd]",
+    "packed round (floor)": r"vroundp[sd]", "libm references": r"\$(sin|cos|atan2|fmod)\b",
     "ymm operands": r"%ymm", "zmm operands": r"%zmm",
 }
 
@@ -65,6 +70,40 @@ def main(argv: list[str] | None = None) -> None:
         if args.dump:
             args.dump.mkdir(parents=True, exist_ok=True)
             (args.dump / f"pairs_buffer_{np.dtype(dt).name}.s").write_text(asm)
+    _lane_kernels(sch, args.dump)
+
+
+def _lane_kernels(sch, dump: Path | None) -> None:
+    """Instruction counts of the lane kernels, compiled serially without the cache."""
+    from uavswarm.kernels import lanes
+    from uavswarm.kernels.trig import TRIG_OPTS
+
+    opts = {**TRIG_OPTS, "cache": False}
+    b_n, n = 2 * lanes.LANES, 20
+    rng = np.random.default_rng(0)
+    x = np.concatenate([rng.uniform(0, 20, (b_n, n, 2)), rng.uniform(-3, 3, (b_n, n, 1))], -1)
+    for dt in (np.float64, np.float32):
+        ctrl = njit(**opts)(lanes.cluster_sample_lanes.py_func)
+        outs = [np.empty((b_n, n, 2)) for _ in range(3)] + [np.empty((b_n, n)) for _ in range(2)]
+        outs += [np.empty((b_n, n), bool), np.empty(b_n)]
+        ctrl(x[..., :2], x[..., 2], np.zeros((b_n, n)), np.zeros((b_n, n), bool),
+             tuple(dt(v) for v in sch.edges), tuple(dt(v) for v in sch.a), None, dt(sch.d0),
+             np.empty(0, dt), np.zeros(2), 0.01, 5.0, 2.0, 5.0, np.pi / 2, False, 1e-3, 0.05,
+             *outs)
+        asm = next(iter(ctrl.inspect_asm().values()))
+        counts = {k: len(re.findall(v, asm)) for k, v in PATTERNS.items()}
+        print(f"lanes.cluster_sample_lanes, pairs in {np.dtype(dt).name}: "
+              + ", ".join(f"{k} {v}" for k, v in counts.items()))
+        if dump:
+            (dump / f"cluster_sample_lanes_{np.dtype(dt).name}.s").write_text(asm)
+    rk4 = njit(**opts)(lanes.unicycle_rk4_lanes.py_func)
+    xc = np.ascontiguousarray(x)
+    rk4(xc, np.ones((b_n, n, 2)), np.zeros((b_n, n, 2)), 0.0125, 4, np.empty_like(xc))
+    asm = next(iter(rk4.inspect_asm().values()))
+    counts = {k: len(re.findall(v, asm)) for k, v in PATTERNS.items()}
+    print("lanes.unicycle_rk4_lanes: " + ", ".join(f"{k} {v}" for k, v in counts.items()))
+    if dump:
+        (dump / "unicycle_rk4_lanes.s").write_text(asm)
 
 
 if __name__ == "__main__":

@@ -9,8 +9,11 @@ SIMD code.  They are the FreeBSD/fdlibm kernels (``k_sin.c``, ``k_cos.c``, ``s_a
 their published minimax coefficients, restated here:
 
 * ``sin``/``cos``: ``q = round(x · 2/π)``, ``r = x − q π/2`` with ``π/2`` split in three parts
-  of 33 bits (Cody--Waite; exact products for ``|q| < 2²⁰``), then the degree-13 sine and
-  degree-14 cosine kernels on ``|r| ≤ π/4`` and the quadrant ``q mod 4`` by selects.  Valid for
+  of 33 bits and a tail (Cody--Waite; exact products for ``|q| < 2²⁰``), what each subtraction
+  rounds away kept as the tail ``lo`` of ``r`` (Fast2Sum), then the degree-13 sine and degree-14
+  cosine kernels on ``|r| ≤ π/4`` (which take ``r + lo``) and the quadrant ``q mod 4`` by
+  selects; so ``sin``/``cos`` near their zeros (``x`` close to a multiple of ``π/2``) stay
+  accurate relative to the result.  Valid for
   ``|x| ≤`` :data:`TRIG_LIMIT`; callers recompute larger (and non-finite) arguments with
   ``math.sin``/``math.cos`` in a scalar fix-up pass (never taken for the headings of a swarm).
 * ``atan2(y, x)``: ``t = min(|x|,|y|)/max(|x|,|y|) ∈ [0, 1]`` by one division, ``atan t`` by the
@@ -78,9 +81,11 @@ def sin_cos(x):
     """``(sin x, cos x)`` for ``|x| ≤`` :data:`TRIG_LIMIT` (module docstring), branch free."""
     q = np.floor(x * _TWO_OVER_PI + 0.5)
     hi = x - q * _PIO2_1  # exact: q * _PIO2_1 has at most 53 bits and hi ≈ x
-    r = (hi - q * _PIO2_2) - q * _PIO2_3
-    lo = ((hi - r) - q * _PIO2_2) - q * _PIO2_3  # the part of the reduction r dropped
-    lo = lo - q * _PIO2_3T
+    t = hi - q * _PIO2_2
+    e1 = (hi - t) - q * _PIO2_2  # what each subtraction rounded away (Fast2Sum)
+    r = t - q * _PIO2_3
+    e2 = (t - r) - q * _PIO2_3
+    lo = (e1 + e2) - q * _PIO2_3T  # the tail of r: sin/cos of r + lo
     s, c = _sin_cos_kernels(r, lo)
     m = q - 4.0 * np.floor(0.25 * q)  # quadrant 0..3
     swap = (m == 1.0) | (m == 3.0)
@@ -126,7 +131,8 @@ _AT10 = 1.62858201153657823623e-02
 
 @njit(inline="always", **TRIG_OPTS)
 def atan2(y, x):
-    """``atan2(y, x)`` in ``(-π, π]`` (module docstring), branch free; ``atan2(0, 0) = 0``."""
+    """``atan2(y, x)`` in ``(-π, π]`` (module docstring), branch free; ``atan2(0, 0) = 0``,
+    NaN for a NaN argument (signed zeros and infinite arguments are not special-cased)."""
     ax = abs(x)
     ay = abs(y)
     big = max(ax, ay)
@@ -150,7 +156,8 @@ def atan2(y, x):
     a = shifted if mid else plain  # atan(small / big) in [0, π/4]
     a = (_PIO2_HI - a) + _PIO2_LO if ay > ax else a  # atan(|y| / |x|) in [0, π/2]
     a = (_PI_HI - a) + _PI_LO if x < 0.0 else a
-    return -a if y < 0.0 else a
+    a = -a if y < 0.0 else a
+    return x + y if (x != x) | (y != y) else a  # NaN in, NaN out
 
 
 _PI = 3.141592653589793
