@@ -18,6 +18,11 @@ from uavswarm.pairs import choose_backend
 REPEATS = 3
 """The batched run (auto backend) and VMAS's stepping are each timed this many times (median)."""
 
+JAX_REPEATS = 7
+"""uavswarm's engine and the JAX vmap are timed alternately this many times each (median): the
+2-core machine's speed drifts over seconds, so alternating keeps both sides in the same
+conditions, and the median of the per-pair ratios is reported next to the ratio of medians."""
+
 
 def _cfg(duration: float, backend: str, precision: str = "float64") -> Any:
     return load_scenario(preset="paper-cluster", overrides=[
@@ -64,7 +69,7 @@ def _jax_vs_engine(base: Any, x0: np.ndarray, ref_final: np.ndarray) -> dict[str
         compile_s = time.perf_counter() - t0
         res = _engine_run(cfg, x0)  # warm-up
         t_us, t_jax = [], []
-        for _ in range(REPEATS):
+        for _ in range(JAX_REPEATS):
             t0 = time.perf_counter()
             res = _engine_run(cfg, x0)
             t_us.append(time.perf_counter() - t0)
@@ -75,6 +80,9 @@ def _jax_vs_engine(base: Any, x0: np.ndarray, ref_final: np.ndarray) -> dict[str
         out[prec] = {"uavswarm_s": float(np.median(t_us)), "jax_s": float(np.median(t_jax)),
                      "uavswarm_all": t_us, "jax_all": t_jax, "jax_compile_s": compile_s,
                      "jax": desc, "speedup": float(np.median(t_jax) / np.median(t_us)),
+                     "speedup_pairwise_median": float(np.median(np.array(t_jax)
+                                                                / np.array(t_us))),
+                     "repeats": JAX_REPEATS,
                      "final_x_max_diff_vs_float64_run": float(np.max(np.abs(
                          res.x[:, -1, :, 0] - ref_final))),
                      "jax_final_x_max_diff_vs_float64_run": float(np.max(np.abs(
@@ -227,7 +235,8 @@ def run(quick: bool = False) -> dict[str, Any]:
             sp = jx[prec]["speedup"]
             word = f"{sp:.2f}× faster than" if sp >= 1 else f"{1 / sp:.2f}× slower than"
             print(f"{prec}: uavswarm's engine {word} the jitted "
-                  f"JAX vmap (same starts; final x within "
+                  f"JAX vmap (ratio of medians of {JAX_REPEATS} alternated runs; median of the "
+                  f"per-pair ratios {jx[prec]['speedup_pairwise_median']:.2f}; final x within "
                   f"{jx[prec]['jax_final_x_max_diff_vs_float64_run']:.1e} m of ours in float64)")
     else:
         print(f"JAX peer not run: {jx.get('reason')}")

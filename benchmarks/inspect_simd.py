@@ -83,19 +83,21 @@ def _lane_kernels(sch, dump: Path | None) -> None:
     rng = np.random.default_rng(0)
     x = np.concatenate([rng.uniform(0, 20, (b_n, n, 2)), rng.uniform(-3, 3, (b_n, n, 1))], -1)
     for dt in (np.float64, np.float32):
-        ctrl = njit(**opts)(lanes.cluster_sample_lanes.py_func)
+        block = njit(**opts)(lanes._sample_block.py_func)
+        laws = njit(**opts)((lanes._laws_f64 if dt == np.float64 else lanes._laws_f32).py_func)
         outs = [np.empty((b_n, n, 2)) for _ in range(3)] + [np.empty((b_n, n)) for _ in range(2)]
         outs += [np.empty((b_n, n), bool), np.empty(b_n)]
-        ctrl(x[..., :2], x[..., 2], np.zeros((b_n, n)), np.zeros((b_n, n), bool),
-             tuple(dt(v) for v in sch.edges), tuple(dt(v) for v in sch.a), None, dt(sch.d0),
-             np.empty(0, dt), np.zeros(2), 0.01, 5.0, 2.0, 5.0, np.pi / 2, False, 1e-3, 0.05,
-             *outs)
-        asm = next(iter(ctrl.inspect_asm().values()))
-        counts = {k: len(re.findall(v, asm)) for k, v in PATTERNS.items()}
-        print(f"lanes.cluster_sample_lanes, pairs in {np.dtype(dt).name}: "
-              + ", ".join(f"{k} {v}" for k, v in counts.items()))
-        if dump:
-            (dump / f"cluster_sample_lanes_{np.dtype(dt).name}.s").write_text(asm)
+        block(0, x[..., :2], x[..., 2], np.zeros((b_n, n)), np.zeros((b_n, n), bool),
+              tuple(dt(v) for v in sch.edges), tuple(dt(v) for v in sch.a), None, dt(sch.d0),
+              np.empty(0, dt) if dt == np.float32 else None, np.zeros(2), 0.01, 5.0, 2.0, 5.0,
+              np.pi / 2, False, 1e-3, 0.05, *outs, laws)
+        for name, fn in (("block (load, pair pass, store)", block), ("laws", laws)):
+            asm = next(iter(fn.inspect_asm().values()))
+            counts = {k: len(re.findall(v, asm)) for k, v in PATTERNS.items()}
+            print(f"lanes {name}, {np.dtype(dt).name}: "
+                  + ", ".join(f"{k} {v}" for k, v in counts.items()))
+            if dump:
+                (dump / f"lanes_{name.split()[0]}_{np.dtype(dt).name}.s").write_text(asm)
     rk4 = njit(**opts)(lanes.unicycle_rk4_lanes.py_func)
     xc = np.ascontiguousarray(x)
     rk4(xc, np.ones((b_n, n, 2)), np.zeros((b_n, n, 2)), 0.0125, 4, np.empty_like(xc))

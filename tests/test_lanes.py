@@ -184,8 +184,8 @@ def test_lane_controller_float32_error() -> None:
     p, theta = x[..., :2], x[..., 2]
     f64 = _controller("compiled_allpairs")
     f32 = _controller("compiled_allpairs", precision="float32")
-    u64, _, s64 = f64.step(f64.init(p, theta), 0.0, p, theta)
-    u32, _, s32 = f32.step(f32.init(p, theta), 0.0, p, theta)
+    _, _, s64 = f64.step(f64.init(p, theta), 0.0, p, theta)
+    _, _, s32 = f32.step(f32.init(p, theta), 0.0, p, theta)
     scale = np.abs(s64["force"]).max()
     err = np.abs(s32["force"] - s64["force"]).max() / scale
     assert 0 < err < 1e-4  # float32 differs, by its rounding
@@ -217,7 +217,7 @@ def test_lane_rk4_matches_models(n_sub: int) -> None:
     np.testing.assert_allclose(got[ok], want[ok], rtol=1e-13, atol=1e-13)
 
 
-def test_same_contents() -> None:
+def test_same_contents_and_copy_into() -> None:
     q = np.random.default_rng(7).normal(size=(3, 5, 3))
     assert kernels.same_contents(q[..., :2].copy(), q[..., :2])
     r = q.copy()
@@ -227,6 +227,9 @@ def test_same_contents() -> None:
     r[0, 0, 0] = np.nan
     assert not kernels.same_contents(r, r)  # NaN is never equal, as np.array_equal
     assert not kernels.same_contents(q[:2], q)
+    z = np.zeros((3, 5, 2))
+    kernels.copy_into(z, q[..., :2])
+    np.testing.assert_array_equal(z, q[..., :2])
 
 
 def test_engine_on_the_lane_path_matches_numpy_path() -> None:
@@ -243,3 +246,15 @@ def test_engine_on_the_lane_path_matches_numpy_path() -> None:
     np.testing.assert_allclose(fast.result.min_distance, ref.result.min_distance, rtol=1e-9)
     np.testing.assert_array_equal(fast.result.events["violation_samples"],
                                   ref.result.events["violation_samples"])
+
+
+def test_unicycle_velocity_vectorised_matches_numpy() -> None:
+    from uavswarm.plants import COMPILED_PLANT_UAVS, unicycle_velocity
+
+    rng = np.random.default_rng(11)
+    theta = rng.uniform(-50, 50, (3, COMPILED_PLANT_UAVS))
+    theta[1, 7] = 5 * TRIG_LIMIT  # the C library's branch
+    speed = rng.normal(size=theta.shape)
+    got = unicycle_velocity(theta, speed)
+    want = speed[..., None] * np.stack([np.cos(theta), np.sin(theta)], axis=-1)
+    np.testing.assert_allclose(got, want, rtol=0, atol=4.5e-16 * np.abs(speed).max())

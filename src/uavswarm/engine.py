@@ -81,21 +81,58 @@ class Disturbance:
 
 
 class MemoryRecorder:
-    """Keeps every recorded sample in memory (the default)."""
+    """Keeps every recorded sample in memory (the default).  With ``capacity`` (the number of
+    samples the run will record) each array is allocated once, ``(B, capacity, ...)``, and the
+    samples are written into it (no copy at :meth:`close`); a sample whose keys, shapes or
+    dtypes differ from the first falls back to keeping copies in lists."""
 
-    def __init__(self) -> None:
+    def __init__(self, capacity: int | None = None) -> None:
         self.t: list[float] = []
         self.x: list[Array] = []
         self.sig: dict[str, list[Array]] = {}
+        self.capacity = capacity
+        self._pre: dict[str, Array] | None = None  # preallocated: "x" and every signal
 
     def append(self, t: float, x: Array, sig: dict[str, Array]) -> None:
+        k = len(self.t)
         self.t.append(t)
+        if self.capacity is not None and k < self.capacity:
+            if self._pre is None and k == 0:
+                self._pre = {key: np.empty((np.shape(v)[0], self.capacity, *np.shape(v)[1:]),
+                                           dtype=np.asarray(v).dtype)
+                             for key, v in {"x": x, **sig}.items() if np.ndim(v) >= 1}
+            if self._pre is not None and self._fits(x, sig):
+                for key, v in {"x": x, **sig}.items():
+                    self._pre[key][:, k] = v
+                return
+        self._to_lists(k)
         self.x.append(np.array(x, copy=True))
         for key, val in sig.items():
             self.sig.setdefault(key, []).append(np.array(val, copy=True))
 
+    def _fits(self, x: Array, sig: dict[str, Array]) -> bool:
+        pre = self._pre
+        if pre is None or set(pre) != {"x", *sig}:
+            return False
+        return all(np.shape(v) == pre[key].shape[:1] + pre[key].shape[2:]
+                   and np.asarray(v).dtype == pre[key].dtype
+                   for key, v in {"x": x, **sig}.items())
+
+    def _to_lists(self, k: int) -> None:
+        """Leave the preallocated mode, keeping the first ``k`` samples."""
+        if self._pre is None:
+            return
+        pre, self._pre, self.capacity = self._pre, None, None
+        self.x = [pre["x"][:, j] for j in range(k)]
+        self.sig = {key: [v[:, j] for j in range(k)] for key, v in pre.items() if key != "x"}
+
     def close(self) -> tuple[Array, Array, dict[str, Array]]:
         """The record as ``(t (T,), x (B, T, ...), signals {name: (B, T, ...)})``."""
+        if self._pre is not None:
+            n = len(self.t)
+            pre = {key: v if n == v.shape[1] else v[:, :n] for key, v in self._pre.items()}
+            return (np.asarray(self.t), pre["x"],
+                    {key: v for key, v in pre.items() if key != "x"})
         return (np.asarray(self.t), np.stack(self.x, axis=1),
                 {k: np.stack(v, axis=1) for k, v in self.sig.items()})
 
@@ -209,7 +246,8 @@ def simulate(plant: Plant, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: flo
     d_const = np.ascontiguousarray(np.broadcast_to(wind, (b, n, n_d)))
     gusts = sorted(disturbance.gusts, key=lambda g: g.t)
     gi = 0
-    recorder = MemoryRecorder() if recorder is None else recorder
+    n_records = len(range(0, n_steps + 1, record_every)) + (n_steps % record_every != 0)
+    recorder = MemoryRecorder(n_records) if recorder is None else recorder
     dmin = np.empty((b, n_steps + 1))
     viol = np.zeros(b, dtype=int)
     first_viol = np.full(b, np.nan)

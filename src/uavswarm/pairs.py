@@ -217,7 +217,12 @@ class _LastSample:
         hit = getattr(self._local, "hit", None)
         if hit is not None and hit[0].shape == p.shape and hit[0].dtype == p.dtype:
             q = hit[0]  # private to this cache: refilled in place (no new pages to fault in)
-            np.copyto(q, p)
+            if p.ndim == 3 and p.dtype == np.float64:
+                from uavswarm.kernels import copy_into
+
+                copy_into(q, p)
+            else:
+                np.copyto(q, p)
         else:
             q = np.array(p, copy=True)
         self._local.hit = (q, sample)
@@ -229,7 +234,7 @@ def _lane_table(schedule: PiecewiseAffine, precision: str) -> tuple:
     t = np.float32 if precision == "float32" else np.float64
     b = None if not np.any(schedule.b) else tuple(t(v) for v in schedule.b)
     return (tuple(t(v) for v in schedule.edges), tuple(t(v) for v in schedule.a), b,
-            t(schedule.d0), np.empty(0, t))
+            t(schedule.d0), np.empty(0, t) if t == np.float32 else None)
 
 
 @dataclass(frozen=True)
@@ -272,10 +277,10 @@ class PairField:
         return self._last.put(p, sample)
 
     def lane_table(self, p: Array) -> tuple | None:
-        """``(edges, a, b, d_0, proto)`` in the field's precision (tuples and scalars of its
-        dtype, ``proto`` an empty array of it) for the lane kernels of
-        :mod:`uavswarm.kernels.lanes`, where they serve ``p``: 2-D batches ``(B, N, 2)`` with
-        ``N ≥ 2`` on the ``compiled_allpairs`` backend and a table of at most
+        """``(edges, a, b, d_0, proto32)`` in the field's precision (tuples and scalars of its
+        dtype; ``proto32`` an empty float32 array for float32, ``None`` for float64) for the
+        lane kernels of :mod:`uavswarm.kernels.lanes`, where they serve ``p``: 2-D batches
+        ``(B, N, 2)`` with ``N ≥ 2`` on the ``compiled_allpairs`` backend and a table of at most
         ``kernels.TUPLE_TABLE`` edges; else ``None``.  ``b`` is ``None`` for a
         piecewise-constant table (the kernels then skip its select chain, bit-identical)."""
         if p.ndim != 3 or p.shape[-1] != 2 or p.shape[-2] < 2:

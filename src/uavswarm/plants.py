@@ -217,8 +217,19 @@ class DoubleIntegrator(PlantBase):
 
 
 def unicycle_velocity(theta: Array, speed: Array) -> Array:
-    """Velocity of a unicycle, ``v (cos θ, sin θ)``, ``(..., 2)``."""
-    return speed[..., None] * np.stack([np.cos(theta), np.sin(theta)], axis=-1)
+    """Velocity of a unicycle, ``v (cos θ, sin θ)``, ``(..., 2)``; from
+    :data:`COMPILED_PLANT_UAVS` UAVs by the vectorised kernel
+    (:func:`kernels.unicycle_velocity_lanes`, ``sin``/``cos`` within 1 ulp of NumPy's)."""
+    theta = np.asarray(theta, dtype=float)
+    speed = np.asarray(speed, dtype=float)
+    if theta.size < COMPILED_PLANT_UAVS or theta.shape != speed.shape:
+        return speed[..., None] * np.stack([np.cos(theta), np.sin(theta)], axis=-1)
+    from uavswarm import kernels
+
+    out = np.empty((*theta.shape, 2))
+    kernels.unicycle_velocity_lanes(theta.reshape(-1), speed.reshape(-1),
+                                    out.reshape(-1, 2))
+    return out
 
 
 def unicycle_actuate(u: Array, gain: Array, limit: Array) -> Array:

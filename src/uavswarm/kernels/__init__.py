@@ -94,8 +94,10 @@ from uavswarm.kernels.common import (  # noqa: F401
 from uavswarm.kernels.lanes import (  # noqa: F401
     LANES,
     cluster_sample_lanes,
+    copy_into,
     same_contents,
     unicycle_rk4_lanes,
+    unicycle_velocity_lanes,
 )
 from uavswarm.kernels.stage import (  # noqa: F401
     _di_rk4,

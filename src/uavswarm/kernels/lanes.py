@@ -22,9 +22,12 @@ Equality with the reference path
     non-finite ones) are recomputed with the C library in a scalar pass.
 
 Precision
-    With a float32 ``d0`` (``precision = "float32"``) the pair pass runs in float32 on
-    coordinates taken relative to each member's bounding-box corner (twice the lanes per
-    instruction); the controller, the state and the outputs stay float64.
+    With a float32 ``d0`` (``precision = "float32"``) the control sample runs in float32: the
+    pair pass on coordinates taken relative to each member's bounding-box corner, and the laws
+    (heading wrapped to ``(-π, π]`` in float64 first, then the float32 ``sin``/``cos``/
+    ``atan2``/``wrap`` of :mod:`.trig`) -- twice the lanes per instruction.  The state, its
+    integration (the plant) and the outputs stay float64; the commands carry float32 rounding
+    (``tests/test_lanes.py`` and ``docs/performance.md`` give the error).
 """
 
 from __future__ import annotations
@@ -40,9 +43,12 @@ from uavswarm.kernels.trig import (
     TRIG_LIMIT,
     TRIG_OPTS,
     atan2,
+    atan2_f32,
     sin_cos,
+    sin_cos_f32,
     sin_cos_small,
     wrap_angle,
+    wrap_angle_f32,
 )
 from uavswarm.kernels.vector import _eta_select
 
@@ -65,148 +71,254 @@ def _law_p(fx, fy, th, sn, cs, thr, thr_prev, valid, k, k_omega, v_lo, v_max, om
     return min(max(v, v_lo), v_max), min(max(w, -omega_max), omega_max), al, act
 
 
-@njit(parallel=True, **TRIG_OPTS)
-def cluster_sample_lanes(p, theta, theta_r_prev, valid_prev, e, a, b, d0, proto, p_o, k_a, k,
+@njit(**TRIG_OPTS)
+def _laws_f64(n, bx, by, bfx, bfy, lox, loy, bad, th, thp, val, pox, poy, k_a, k, k_omega, v_lo,
+              v_max, omega_max, deadband, tc, rx, ry, px, py, ov, ow, oal, oact):
+    """The form-P laws of a block in float64 (the reference arithmetic; :func:`_law_p` with the
+    branch-free ``sin``/``cos``/``atan2`` of :mod:`.trig`); the results go to the block's
+    output buffers (``px, py`` the force, ``thp`` the bearing ``θ_r``)."""
+    for i in range(n):
+        for ln in range(LANES):
+            nan = bad[ln] * 0.0  # 0, or NaN for a member with a non-finite coordinate
+            frx = np.float64(bfx[i, ln]) + nan
+            fry = np.float64(bfy[i, ln]) + nan
+            fx = k_a * (pox - px[i, ln]) + frx
+            fy = k_a * (poy - py[i, ln]) + fry
+            t = th[i, ln]
+            sn, cs = sin_cos(t)
+            thr = atan2(fy, fx)
+            v, w, al, act = _law_p(fx, fy, t, sn, cs, thr, thp[i, ln], val[i, ln] > 0.0, k,
+                                   k_omega, v_lo, v_max, omega_max, deadband, tc)
+            rx[i, ln] = frx
+            ry[i, ln] = fry
+            px[i, ln] = fx  # the state buffers now hold outputs
+            py[i, ln] = fy
+            thp[i, ln] = thr
+            ov[i, ln] = v
+            ow[i, ln] = w
+            oal[i, ln] = al
+            oact[i, ln] = 1.0 if act else 0.0
+
+
+@njit(**TRIG_OPTS)
+def _laws_f32(n, bx, by, bfx, bfy, lox, loy, bad, th, thp, val, pox, poy, k_a, k, k_omega, v_lo,
+              v_max, omega_max, deadband, tc, rx, ry, px, py, ov, ow, oal, oact):
+    """The form-P laws of a block in float32 (``precision = "float32"``), :func:`_laws_f64`'s
+    signature: the offset ``p_O - p`` and the heading wrapped to ``(-π, π]`` in float64 first
+    (so far targets and large headings lose nothing), then the attraction and
+    ``sin``/``cos``/``atan2``/``wrap`` in float32 (:func:`_laws_core_f32`); the results go to
+    the block's float64 output buffers (``px, py`` the force, ``thp`` the bearing ``θ_r``)."""
+    f = np.float32
+    lanes = bad.shape[0]
+    buf = np.empty((14, n, lanes), dtype=np.float32)
+    for i in range(n):
+        for ln in range(lanes):
+            nan = f(bad[ln] * 0.0)  # 0, or NaN for a member with a non-finite coordinate
+            buf[0, i, ln] = bfx[i, ln] + nan
+            buf[1, i, ln] = bfy[i, ln] + nan
+            buf[2, i, ln] = f(pox - px[i, ln])
+            buf[3, i, ln] = f(poy - py[i, ln])
+            buf[4, i, ln] = f(wrap_angle(th[i, ln]))
+            buf[5, i, ln] = f(thp[i, ln])
+            buf[6, i, ln] = f(val[i, ln])
+    _laws_core_f32(n, lanes, buf, f(k_a), f(k), f(k_omega), f(v_lo), f(v_max), f(omega_max),
+                   f(deadband), f(tc))
+    for i in range(n):
+        for ln in range(lanes):
+            rx[i, ln] = buf[0, i, ln]
+            ry[i, ln] = buf[1, i, ln]
+            px[i, ln] = buf[7, i, ln]
+            py[i, ln] = buf[8, i, ln]
+            thp[i, ln] = buf[9, i, ln]
+            ov[i, ln] = buf[10, i, ln]
+            ow[i, ln] = buf[11, i, ln]
+            oal[i, ln] = buf[12, i, ln]
+            oact[i, ln] = buf[13, i, ln]
+
+
+@njit(inline="always", **TRIG_OPTS)
+def _laws_core_f32(n, lanes, buf, k_a, k, k_omega, v_lo, v_max, omega_max, deadband, tc):
+    """The float32 laws on one buffer ``buf (14, n, lanes)`` -- rows in: ``F_rep`` (2), ``p_O -
+    p`` (2), wrapped ``θ``, previous ``θ_r``, previous valid flag; rows out: ``F`` (2), ``θ_r``,
+    ``v``, ``ω``, ``α_r``, active flag.  One array, so the compiler needs no aliasing checks
+    and vectorises the loop (with a dozen separate arrays it does not)."""
+    zero = np.float32(0.0)
+    one = np.float32(1.0)
+    for i in range(n):
+        for ln in range(lanes):
+            frx = buf[0, i, ln]
+            fry = buf[1, i, ln]
+            fx = k_a * buf[2, i, ln] + frx
+            fy = k_a * buf[3, i, ln] + fry
+            t = buf[4, i, ln]
+            sn, cs = sin_cos_f32(t)
+            thr = atan2_f32(fy, fx)
+            act = np.sqrt(fx * fx + fy * fy) >= deadband
+            al = wrap_angle_f32(thr - t)
+            v = k * (fx * cs + fy * sn)
+            thd = wrap_angle_f32(thr - buf[5, i, ln]) / tc if buf[6, i, ln] > zero else zero
+            w = k_omega * al + thd if act else zero
+            buf[7, i, ln] = fx
+            buf[8, i, ln] = fy
+            buf[9, i, ln] = thr
+            buf[10, i, ln] = min(max(v, v_lo), v_max)
+            buf[11, i, ln] = min(max(w, -omega_max), omega_max)
+            buf[12, i, ln] = al
+            buf[13, i, ln] = one if act else zero
+
+
+def cluster_sample_lanes(p, theta, theta_r_prev, valid_prev, e, a, b, d0, proto32, p_o, k_a, k,
                          k_omega, v_max, omega_max, v_nonneg, deadband, tc, f_rep_out,
                          force_out, vw_out, theta_r_out, alpha_out, active_out, dmin2_out):
     """One clustering-stage control sample of a batch of small 2-D swarms (form P, ``θ̇_r`` from
     the previous sample), members in lanes (module docstring): the repulsion ``F_rep,i = Σ_j
     η(d_ij) f(d_ij) (p_i - p_j)`` over all pairs with the schedule as tuples ``e, a, b`` of
-    ``d0``'s dtype (``proto``: an empty array of that dtype; ``b = None`` for a piecewise-constant
-    table), the net force ``F = k_a (p_O - p) + F_rep``, ``v = k F·h``, ``θ_r =
-    atan2(F_y, F_x)``, ``α_r = wrap(θ_r - θ)``, ``ω = k_ω α_r + θ̇_r`` outside the dead-band,
-    the input limits, and the exact minimum squared distance of each member.
+    ``d0``'s dtype (``b = None`` for a piecewise-constant table; ``proto32`` ``None`` for
+    float64, an empty float32 array for the float32 option), the net force ``F = k_a (p_O - p)
+    + F_rep``, ``v = k F·h``, ``θ_r = atan2(F_y, F_x)``, ``α_r = wrap(θ_r - θ)``, ``ω = k_ω α_r
+    + θ̇_r`` outside the dead-band, the input limits, and the exact minimum squared distance of
+    each member.
 
     ``p (B, N, 2)`` and ``theta (B, N)`` may be strided views; ``f_rep_out, force_out, vw_out
     (B, N, 2)``, ``theta_r_out, alpha_out, active_out (B, N)``, ``dmin2_out (B,)`` float64.  A
     member holding a non-finite position gets NaN repulsion and minimum, as on every backend."""
+    _cluster_sample_lanes(p, theta, theta_r_prev, valid_prev, e, a, b, d0, proto32, p_o,
+                          float(k_a), float(k), float(k_omega), float(v_max), float(omega_max),
+                          bool(v_nonneg), float(deadband), float(tc), f_rep_out, force_out,
+                          vw_out, theta_r_out, alpha_out, active_out, dmin2_out,
+                          _laws_f64 if proto32 is None else _laws_f32)
+
+
+@njit(parallel=True, **TRIG_OPTS)
+def _cluster_sample_lanes(p, theta, theta_r_prev, valid_prev, e, a, b, d0, proto32, p_o, k_a, k,
+                          k_omega, v_max, omega_max, v_nonneg, deadband, tc, f_rep_out,
+                          force_out, vw_out, theta_r_out, alpha_out, active_out, dmin2_out,
+                          laws):
+    """:func:`cluster_sample_lanes` with the block's law function ``laws`` (one numba
+    specialisation per precision, each compiling only its own laws)."""
+    n_blk = (p.shape[0] + LANES - 1) // LANES
+    for blk in prange(n_blk):  # the block in a function of its own: numba compiles it once
+        _sample_block(blk, p, theta, theta_r_prev, valid_prev, e, a, b, d0, proto32, p_o, k_a,
+                      k, k_omega, v_max, omega_max, v_nonneg, deadband, tc, f_rep_out,
+                      force_out, vw_out, theta_r_out, alpha_out, active_out, dmin2_out, laws)
+
+
+@njit(**TRIG_OPTS)
+def _sample_block(blk, p, theta, theta_r_prev, valid_prev, e, a, b, d0, proto32, p_o, k_a, k,
+                  k_omega, v_max, omega_max, v_nonneg, deadband, tc, f_rep_out, force_out,
+                  vw_out, theta_r_out, alpha_out, active_out, dmin2_out, laws):
+    """Block ``blk`` (members ``blk·LANES`` on) of :func:`cluster_sample_lanes`: load, pair
+    pass, ``laws`` (:func:`_laws_f64` or :func:`_laws_f32`), fix-up, store."""
     b_n, n, _ = p.shape
-    n_blk = (b_n + LANES - 1) // LANES
     zero = d0 - d0
     one = d0 / d0  # of d0's dtype
     inv_d0 = one / d0
-    relative = proto.itemsize == 4  # float32: coordinates relative to the member's corner
     v_lo = 0.0 if v_nonneg else -v_max
     pox = p_o[0]
     poy = p_o[1]
-    for blk in prange(n_blk):
-        m0 = blk * LANES
-        m1 = min(m0 + LANES, b_n)
-        bx = np.empty((n, LANES), dtype=proto.dtype)  # pair-pass coordinates
-        by = np.empty_like(bx)
-        bfx = np.zeros_like(bx)
-        bfy = np.zeros_like(bx)
-        bmn = np.full(LANES, np.inf, dtype=bx.dtype)
-        px = np.empty((n, LANES))  # float64 state of the block, then the outputs
-        py = np.empty_like(px)
-        th = np.empty_like(px)
-        thp = np.empty_like(px)
-        val = np.empty_like(px)
-        lox = np.zeros(LANES)
-        loy = np.zeros(LANES)
-        bad = np.zeros(LANES)
+    m0 = blk * LANES
+    m1 = min(m0 + LANES, b_n)
+    pair = np.full((4, n, LANES), zero)  # of d0's dtype; one allocation per block
+    bmn = np.full(LANES, one / zero)  # +inf of d0's dtype
+    bx = pair[0]  # pair-pass coordinates and forces
+    by = pair[1]
+    bfx = pair[2]
+    bfy = pair[3]
+    blk64 = np.empty((11, n, LANES))  # float64 state of the block, then the outputs
+    px = blk64[0]
+    py = blk64[1]
+    th = blk64[2]
+    thp = blk64[3]
+    val = blk64[4]
+    rx = blk64[5]  # outputs: repulsion, (v, ω), α_r, active (force, θ_r in px, py, thp)
+    ry = blk64[6]
+    ov = blk64[7]
+    ow = blk64[8]
+    oal = blk64[9]
+    oact = blk64[10]
+    lane = np.zeros((3, LANES))
+    lox = lane[0]  # the member's corner (float32: coordinates relative to it)
+    loy = lane[1]
+    bad = lane[2]  # NaN for a member holding a non-finite coordinate
+    for ln in range(LANES):
+        m = min(m0 + ln, b_n - 1)  # lanes past the batch repeat its last member
+        s = 0.0
+        for i in range(n):
+            x = p[m, i, 0]
+            y = p[m, i, 1]
+            s += x * 0.0 + y * 0.0  # NaN when the member holds a non-finite coordinate
+            px[i, ln] = x
+            py[i, ln] = y
+            th[i, ln] = theta[m, i]
+            thp[i, ln] = theta_r_prev[m, i]
+            val[i, ln] = 1.0 if valid_prev[m, i] else 0.0
+        bad[ln] = s
+        if proto32 is not None:
+            lx = np.inf
+            ly = np.inf
+            for i in range(n):
+                lx = min(lx, px[i, ln])
+                ly = min(ly, py[i, ln])
+            lox[ln] = lx if np.isfinite(lx) else 0.0
+            loy[ln] = ly if np.isfinite(ly) else 0.0
+    for i in range(n):
         for ln in range(LANES):
-            m = min(m0 + ln, b_n - 1)  # lanes past the batch repeat its last member
-            s = 0.0
-            for i in range(n):
-                x = p[m, i, 0]
-                y = p[m, i, 1]
-                s += x * 0.0 + y * 0.0  # NaN when the member holds a non-finite coordinate
-                px[i, ln] = x
-                py[i, ln] = y
-                th[i, ln] = theta[m, i]
-                thp[i, ln] = theta_r_prev[m, i]
-                val[i, ln] = 1.0 if valid_prev[m, i] else 0.0
-            bad[ln] = s
-            if relative:
-                lx = np.inf
-                ly = np.inf
-                for i in range(n):
-                    lx = min(lx, px[i, ln])
-                    ly = min(ly, py[i, ln])
-                lox[ln] = lx if np.isfinite(lx) else 0.0
-                loy[ln] = ly if np.isfinite(ly) else 0.0
-        for i in range(n):
+            bx[i, ln] = px[i, ln] - lox[ln]
+            by[i, ln] = py[i, ln] - loy[ln]
+    for i in range(n):
+        xi = bx[i]
+        yi = by[i]
+        fxi = bfx[i]
+        fyi = bfy[i]
+        for j in range(i + 1, n):
+            xj = bx[j]
+            yj = by[j]
+            fxj = bfx[j]
+            fyj = bfy[j]
             for ln in range(LANES):
-                bx[i, ln] = px[i, ln] - lox[ln]
-                by[i, ln] = py[i, ln] - loy[ln]
-        for i in range(n):
-            xi = bx[i]
-            yi = by[i]
-            fxi = bfx[i]
-            fyi = bfy[i]
-            for j in range(i + 1, n):
-                xj = bx[j]
-                yj = by[j]
-                fxj = bfx[j]
-                fyj = bfy[j]
-                for ln in range(LANES):
-                    dx = xi[ln] - xj[ln]
-                    dy = yi[ln] - yj[ln]
-                    d2 = dx * dx + dy * dy
-                    d = np.sqrt(d2)  # keeps float32
-                    w = _pair_law(_eta_select(d, e, a, b), one / d, inv_d0)
-                    w = w if d <= d0 else zero
-                    fx = w * dx
-                    fy = w * dy
-                    fxi[ln] += fx
-                    fyi[ln] += fy
-                    fxj[ln] -= fx
-                    fyj[ln] -= fy
-                    bmn[ln] = d2 if d2 < bmn[ln] else bmn[ln]
-        rx = np.empty((n, LANES))  # outputs: repulsion, force, (v, ω), θ_r, α_r, active
-        ry = np.empty_like(rx)
-        ov = np.empty_like(rx)
-        ow = np.empty_like(rx)
-        oal = np.empty_like(rx)
-        oact = np.empty_like(rx)
-        for i in range(n):
-            for ln in range(LANES):
-                nan = bad[ln] * 0.0  # 0, or NaN for a member with a non-finite coordinate
-                frx = np.float64(bfx[i, ln]) + nan
-                fry = np.float64(bfy[i, ln]) + nan
-                fx = k_a * (pox - px[i, ln]) + frx
-                fy = k_a * (poy - py[i, ln]) + fry
-                t = th[i, ln]
-                sn, cs = sin_cos(t)
-                thr = atan2(fy, fx)
-                v, w, al, act = _law_p(fx, fy, t, sn, cs, thr, thp[i, ln], val[i, ln] > 0.0,
-                                       k, k_omega, v_lo, v_max, omega_max, deadband, tc)
-                rx[i, ln] = frx
-                ry[i, ln] = fry
-                px[i, ln] = fx  # the state buffers now hold outputs
-                py[i, ln] = fy
-                thp[i, ln] = thr
-                ov[i, ln] = v
-                ow[i, ln] = w
-                oal[i, ln] = al
-                oact[i, ln] = 1.0 if act else 0.0
-        for i in range(n):  # scalar fix-up: headings beyond the polynomial's range
-            for ln in range(m1 - m0):
-                t = th[i, ln]
-                if abs(t) <= TRIG_LIMIT:
-                    continue
-                v, w, al, act = _law_p(px[i, ln], py[i, ln], t, math.sin(t), math.cos(t),
-                                       thp[i, ln], theta_r_prev[m0 + ln, i],
-                                       valid_prev[m0 + ln, i], k, k_omega, v_lo, v_max,
-                                       omega_max, deadband, tc)
-                ov[i, ln] = v
-                ow[i, ln] = w
-                oal[i, ln] = al
-                oact[i, ln] = 1.0 if act else 0.0
+                dx = xi[ln] - xj[ln]
+                dy = yi[ln] - yj[ln]
+                d2 = dx * dx + dy * dy
+                d = np.sqrt(d2)  # keeps float32
+                w = _pair_law(_eta_select(d, e, a, b), one / d, inv_d0)
+                w = w if d <= d0 else zero
+                fx = w * dx
+                fy = w * dy
+                fxi[ln] += fx
+                fyi[ln] += fy
+                fxj[ln] -= fx
+                fyj[ln] -= fy
+                bmn[ln] = d2 if d2 < bmn[ln] else bmn[ln]
+    laws(n, bx, by, bfx, bfy, lox, loy, bad, th, thp, val, pox, poy, k_a, k, k_omega, v_lo,
+         v_max, omega_max, deadband, tc, rx, ry, px, py, ov, ow, oal, oact)
+    for i in range(n):  # scalar fix-up: headings beyond the polynomial's range
         for ln in range(m1 - m0):
-            m = m0 + ln
-            for i in range(n):
-                f_rep_out[m, i, 0] = rx[i, ln]
-                f_rep_out[m, i, 1] = ry[i, ln]
-                force_out[m, i, 0] = px[i, ln]
-                force_out[m, i, 1] = py[i, ln]
-                vw_out[m, i, 0] = ov[i, ln]
-                vw_out[m, i, 1] = ow[i, ln]
-                theta_r_out[m, i] = thp[i, ln]
-                alpha_out[m, i] = oal[i, ln]
-                active_out[m, i] = oact[i, ln] > 0.0
-            dmin2_out[m] = np.float64(bmn[ln]) + bad[ln] * 0.0
+            t = th[i, ln]
+            if abs(t) <= TRIG_LIMIT:
+                continue
+            v, w, al, act = _law_p(px[i, ln], py[i, ln], t, math.sin(t), math.cos(t),
+                                   thp[i, ln], theta_r_prev[m0 + ln, i],
+                                   valid_prev[m0 + ln, i], k, k_omega, v_lo, v_max,
+                                   omega_max, deadband, tc)
+            ov[i, ln] = v
+            ow[i, ln] = w
+            oal[i, ln] = al
+            oact[i, ln] = 1.0 if act else 0.0
+    for ln in range(m1 - m0):
+        m = m0 + ln
+        for i in range(n):
+            f_rep_out[m, i, 0] = rx[i, ln]
+            f_rep_out[m, i, 1] = ry[i, ln]
+            force_out[m, i, 0] = px[i, ln]
+            force_out[m, i, 1] = py[i, ln]
+            vw_out[m, i, 0] = ov[i, ln]
+            vw_out[m, i, 1] = ow[i, ln]
+            theta_r_out[m, i] = thp[i, ln]
+            alpha_out[m, i] = oal[i, ln]
+            active_out[m, i] = oact[i, ln] > 0.0
+        dmin2_out[m] = np.float64(bmn[ln]) + bad[ln] * 0.0
+
+
 
 
 @njit(inline="always", **TRIG_OPTS)
@@ -316,16 +428,52 @@ def unicycle_rk4_lanes(x, vw, dist, h, n_sub, out):
 @njit(**TRIG_OPTS)
 def same_contents(q, p):
     """``True`` where the ``(B, N, dim)`` arrays ``q`` and ``p`` (either may be a strided view)
-    have the same shape and equal elements (NaN never equal, as ``np.array_equal``); stops
-    after the first member that differs and allocates nothing."""
+    have the same shape and equal elements (NaN never equal, as ``np.array_equal``); stops at
+    the first difference and allocates nothing (the sample cache's check, twice as fast as
+    ``np.array_equal`` on a strided view)."""
     if q.shape != p.shape:
         return False
     b_n, n, dim = p.shape
     for m in range(b_n):
-        eq = True
         for i in range(n):
             for k in range(dim):
-                eq &= q[m, i, k] == p[m, i, k]
-        if not eq:
-            return False
+                if not q[m, i, k] == p[m, i, k]:
+                    return False
     return True
+
+
+@njit(**TRIG_OPTS)
+def copy_into(q, p):
+    """``q[...] = p`` for ``(B, N, dim)`` arrays of one shape (``p`` may be a strided view):
+    the sample cache's copy, faster than ``np.copyto`` from a strided view."""
+    b_n, n, dim = p.shape
+    for m in range(b_n):
+        for i in range(n):
+            for k in range(dim):
+                q[m, i, k] = p[m, i, k]
+
+
+@njit(**TRIG_OPTS)
+def unicycle_velocity_lanes(theta, speed, out):
+    """``out[u] = speed[u] (cos θ_u, sin θ_u)`` for flat ``theta, speed (M,)`` (any strides)
+    and ``out (M, 2)``, the loop vectorised by the branch-free ``sin``/``cos`` (the C library
+    beyond :data:`uavswarm.kernels.trig.TRIG_LIMIT`)."""
+    m_n = theta.shape[0]
+    for c0 in range(0, m_n, CHUNK):
+        c1 = min(c0 + CHUNK, m_n)
+        buf = np.empty((3, CHUNK))
+        for u in range(c1 - c0):
+            buf[0, u] = theta[c0 + u]
+            buf[1, u] = speed[c0 + u]
+        for u in range(c1 - c0):
+            sn, cs = sin_cos(buf[0, u])
+            buf[2, u] = buf[1, u] * sn
+            buf[0, u] = buf[1, u] * cs
+        for u in range(c1 - c0):
+            th = theta[c0 + u]
+            if abs(th) <= TRIG_LIMIT:
+                out[c0 + u, 0] = buf[0, u]
+                out[c0 + u, 1] = buf[2, u]
+            else:
+                out[c0 + u, 0] = speed[c0 + u] * math.cos(th)
+                out[c0 + u, 1] = speed[c0 + u] * math.sin(th)

@@ -179,3 +179,91 @@ def wrap_angle(a):
     down = (m > _TWO_PI) | ((m == _TWO_PI) & (r >= 0.0))  # q one too small
     m = m + _TWO_PI if m < 0.0 else (m - _TWO_PI if down else m)  # or one too large
     return _PI - m
+
+
+# ---------------------------------------------------------------- float32, for the float32 option
+def _split32(v: float, bits: int) -> tuple[np.float32, float]:
+    """``v`` rounded to a float32 with its last ``bits`` mantissa bits cleared, and the rest."""
+    f = np.float32(v)
+    i = f.view(np.uint32) & np.uint32((0xFFFFFFFF << bits) & 0xFFFFFFFF)
+    head = np.uint32(i).view(np.float32)
+    return head, v - float(head)
+
+
+_P1_32, _rest = _split32(np.pi / 2, 4)  # q·P1 exact for |q| < 16
+_P2_32, _rest = _split32(_rest, 4)
+_P3_32 = np.float32(_rest)
+_TWO_OVER_PI_32 = np.float32(2 / np.pi)
+_HALF_32 = np.float32(0.5)
+_ONE_32 = np.float32(1.0)
+_ZERO_32 = np.float32(0.0)
+_FOUR_32 = np.float32(4.0)
+_QUARTER_32 = np.float32(0.25)
+_S1_32, _S2_32, _S3_32, _S4_32 = (np.float32(v) for v in (_S1, _S2, _S3, _S4))
+_C1_32, _C2_32, _C3_32 = (np.float32(v) for v in (_C1, _C2, _C3))
+
+
+@njit(inline="always", **TRIG_OPTS)
+def sin_cos_f32(x):
+    """``(sin x, cos x)`` in float32 for a float32 ``|x| ≤ 8π`` (a heading already wrapped to
+    ``(-π, π]`` in float64), branch free: the reduction by ``π/2`` in three float32 parts
+    (exact products for ``|q| < 16``), the sine and cosine kernels truncated to float32
+    accuracy (degree 9 and 8); within 2 float32 ulp of the float64 values (1.8 measured)."""
+    q = np.floor(x * _TWO_OVER_PI_32 + _HALF_32)
+    r = ((x - q * _P1_32) - q * _P2_32) - q * _P3_32
+    z = r * r
+    s = r + r * z * (_S1_32 + z * (_S2_32 + z * (_S3_32 + z * _S4_32)))
+    c = _ONE_32 - _HALF_32 * z + z * z * (_C1_32 + z * (_C2_32 + z * _C3_32))
+    m = q - _FOUR_32 * np.floor(_QUARTER_32 * q)
+    swap = (m == _ONE_32) | (m == np.float32(3.0))
+    sn = c if swap else s
+    cs = s if swap else c
+    sn = -sn if m >= np.float32(2.0) else sn
+    cs = -cs if (m == _ONE_32) | (m == np.float32(2.0)) else cs
+    return sn, cs
+
+
+_AT32 = tuple(np.float32(v) for v in (_AT0, _AT1, _AT2, _AT3, _AT4, _AT5, _AT6))
+_ATANHI_0_32, _ATANHI_1_32 = np.float32(_ATANHI_0), np.float32(_ATANHI_1)
+_PIO2_32 = np.float32(np.pi / 2)
+_PI_32 = np.float32(np.pi)
+_TWO_PI_32 = np.float32(2 * np.pi)
+_INV_TWO_PI_32 = np.float32(1 / (2 * np.pi))
+
+
+@njit(inline="always", **TRIG_OPTS)
+def atan2_f32(y, x):
+    """:func:`atan2` in float32 (the same reductions, the odd kernel truncated to degree 13),
+    within 2.5 float32 ulp of the float64 value (2.2 measured); NaN for a NaN argument."""
+    ax = abs(x)
+    ay = abs(y)
+    big = max(ax, ay)
+    small = min(ax, ay)
+    t = small / big if big > _ZERO_32 else small
+    mid = t >= np.float32(0.4375)
+    top = t >= np.float32(0.6875)
+    c = _ONE_32 if top else _HALF_32
+    num = t - c if mid else t
+    den = _ONE_32 + c * t if mid else _ONE_32
+    u = num / den
+    hi = _ATANHI_1_32 if top else _ATANHI_0_32
+    z = u * u
+    p = z * (_AT32[0] + z * (_AT32[1] + z * (_AT32[2] + z * (_AT32[3] + z * (
+        _AT32[4] + z * (_AT32[5] + z * _AT32[6]))))))
+    a = u - u * p
+    a = hi + a if mid else a
+    a = _PIO2_32 - a if ay > ax else a
+    a = _PI_32 - a if x < _ZERO_32 else a
+    a = -a if y < _ZERO_32 else a
+    return x + y if (x != x) | (y != y) else a
+
+
+@njit(inline="always", **TRIG_OPTS)
+def wrap_angle_f32(a):
+    """:func:`wrap_angle` in float32 (for ``|a|`` of a few ``π``)."""
+    r = _PI_32 - a
+    q = np.floor(r * _INV_TWO_PI_32)
+    m = r - q * _TWO_PI_32
+    down = (m > _TWO_PI_32) | ((m == _TWO_PI_32) & (r >= _ZERO_32))
+    m = m + _TWO_PI_32 if m < _ZERO_32 else (m - _TWO_PI_32 if down else m)
+    return _PI_32 - m
