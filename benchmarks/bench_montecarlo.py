@@ -48,6 +48,36 @@ def _engine_run(cfg: Any, x0: np.ndarray) -> Any:
                     record_every=cfg.time.record_every)
 
 
+def _float32_error(base: Any, x0: np.ndarray) -> dict[str, float]:
+    """What ``precision = "float32"`` costs on the lane path: one control sample of the
+    clustering stage from the seeded starts ``x0`` in float32 and in float64 (the same
+    controller), and the difference of the commands and forces."""
+    from uavswarm.mission import pair_field_of, stage_of
+
+    out = {}
+    sig = {}
+    for prec in ("float64", "float32"):
+        cfg = _cfg(base.time.duration, "auto", prec)
+        field = pair_field_of(cfg).fixed_for(x0[..., :2])
+        ctrl = stage_of(cfg).controller(cfg, field)
+        p, th = x0[..., :2], x0[..., 2]
+        u, _, s = ctrl.step(ctrl.init(p, th), 0.0, p, th)
+        sig[prec] = (u, s["force"], field.lane_table(p) is not None)
+    (u64, f64, lane64), (u32, f32, lane32) = sig["float64"], sig["float32"]
+    scale = np.linalg.norm(f64, axis=-1)
+    out.update({
+        "lane_path": bool(lane64 and lane32),
+        "force_rel_err_max": float(np.max(np.linalg.norm(f32 - f64, axis=-1)
+                                          / np.maximum(scale, 1e-300))),
+        "force_rel_err_median": float(np.median(np.linalg.norm(f32 - f64, axis=-1)
+                                                / np.maximum(scale, 1e-300))),
+        "v_abs_err_max": float(np.max(np.abs(u32[..., 0] - u64[..., 0]))),
+        "omega_abs_err_max": float(np.max(np.abs(u32[..., 1] - u64[..., 1]))),
+        "v_max": float(np.max(np.abs(u64[..., 0]))),
+    })
+    return out
+
+
 def _jax_vs_engine(base: Any, x0: np.ndarray, ref_final: np.ndarray) -> dict[str, Any]:
     """uavswarm's engine and the jitted JAX vmap from the same initial states, float64 and
     float32, timed alternately (median of :data:`REPEATS`); final states compared."""
@@ -213,6 +243,7 @@ def run(quick: bool = False) -> dict[str, Any]:
         out["batched_vs_vmas_steps_only"] = vm["seconds"] / t_batch
     jx = _jax_vs_engine(base, x0, res_b.result.x[:, -1, :, 0])
     out["jax"] = jx
+    out["float32_error"] = f32e = _float32_error(base, x0)
     if jx.get("available"):
         for prec in ("float64", "float32"):
             r = jx[prec]
@@ -240,5 +271,9 @@ def run(quick: bool = False) -> dict[str, Any]:
                   f"{jx[prec]['jax_final_x_max_diff_vs_float64_run']:.1e} m of ours in float64)")
     else:
         print(f"JAX peer not run: {jx.get('reason')}")
+    print(f"float32 option on the lane path, one control sample from the same starts: force "
+          f"relative error median {f32e['force_rel_err_median']:.1e}, max "
+          f"{f32e['force_rel_err_max']:.1e}; |Δv| ≤ {f32e['v_abs_err_max']:.1e} m/s, |Δω| ≤ "
+          f"{f32e['omega_abs_err_max']:.1e} rad/s")
     out.update({"columns": cols, "table": rows})
     return out

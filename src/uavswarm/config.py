@@ -362,8 +362,10 @@ class Scenario(Strict):
     n_agents: int = Field(20, ge=1, le=10_000_000, description="number of UAVs N")
     seed: int = Field(0, ge=0, description="random seed of the run")
     precision: Literal["float64", "float32"] = Field(
-        "float64", description="arithmetic of the 2-D pair kernels: float64 (default, "
-        "the reference) or float32 (large swarms; error stated in docs/performance.md)")
+        "float64", description="arithmetic of the 2-D pair kernels (and, for batches of "
+        "small swarms in the clustering stage, of the control laws): float64 (default, the "
+        "reference) or float32 (large swarms and batches; the state stays float64; error "
+        "stated in docs/performance.md)")
     plugins: list[str] = Field(default_factory=list, description="modules to import first "
                                "(they register laws, plants, baselines, metrics, ...)")
     plant: PlantConfig = Field(default_factory=PlantConfig)
