@@ -28,7 +28,7 @@ PATTERNS = {
     "packed div (ymm)": r"vdivp[sd]\s+%ymm", "packed div (zmm)": r"vdivp[sd]\s+%zmm",
     "scalar sqrt": r"vsqrts[sd]", "scalar div": r"vdivs[sd]", "gathers": r"vgather",
     "packed compares": r"vcmp\w*p[sd]", "blends/masked moves": r"vblendvp[sd]|vblendmp[sd]",
-    "packed round (floor)": r"vroundp[sd]", "libm references": r"\$(sin|cos|atan2|fmod)\b",
+    "packed round (floor)": r"vroundp[sd]", "libm references": r"\$(sin|cos|sincos|atan2|fmod)f?\b",
     "ymm operands": r"%ymm", "zmm operands": r"%zmm",
 }
 

@@ -1,5 +1,8 @@
 """Where the batched Monte-Carlo's time goes: cProfile of one ``run_scenario`` of the clustering
-stage, 1000 seeds × 20 UAVs, 5 s (benchmark 2's case), after a warm-up.
+stage, 1000 seeds × 20 UAVs, 5 s (benchmark 2's case), after a warm-up; then the engine run
+alone (from the same starts, as benchmark 2 times it) with the compiled kernels wrapped in
+timers, per control period: lane kernel, RK4 kernel, the sample cache's comparison and copy,
+and the rest (the engine's Python glue), in float64 and float32.
 
     .venv/bin/python -m benchmarks.profile_montecarlo [--seeds 1000] [--top 15]
 """
@@ -33,6 +36,47 @@ def main(argv: list[str] | None = None) -> None:
     run_scenario(cfg, seeds=seeds)
     prof.disable()
     pstats.Stats(prof).sort_stats("tottime").print_stats(args.top)
+    _kernel_split(cfg, seeds)
+
+
+KERNELS = ("cluster_sample_lanes", "unicycle_rk4_lanes", "same_contents", "copy_into")
+
+
+def _kernel_split(cfg, seeds: list[int], repeats: int = 3) -> None:
+    """ms per control period in each compiled kernel of :data:`KERNELS` and in the rest."""
+    from benchmarks.bench_montecarlo import _cfg, _engine_run
+    from uavswarm import kernels
+
+    x0 = run_scenario(cfg, seeds=seeds).result.x[:, 0]
+    spent: dict[str, float] = {}
+    originals = {name: getattr(kernels, name) for name in KERNELS}
+
+    def timed(name, fn):
+        def call(*a):
+            t0 = time.perf_counter()
+            out = fn(*a)
+            spent[name] = spent.get(name, 0.0) + time.perf_counter() - t0
+            return out
+        return call
+
+    try:
+        for name, fn in originals.items():
+            setattr(kernels, name, timed(name, fn))
+        for prec in ("float64", "float32"):
+            c = _cfg(cfg.time.duration, "auto", prec)
+            _engine_run(c, x0)  # warm-up
+            for _ in range(repeats):
+                spent.clear()
+                t0 = time.perf_counter()
+                _engine_run(c, x0)
+                total = time.perf_counter() - t0
+                per = 1e3 / cfg.n_steps
+                parts = ", ".join(f"{k} {v * per:.2f}" for k, v in spent.items())
+                print(f"{prec}: {total * per:.2f} ms per control period: {parts}, rest "
+                      f"{(total - sum(spent.values())) * per:.2f}")
+    finally:
+        for name, fn in originals.items():
+            setattr(kernels, name, fn)
 
 
 if __name__ == "__main__":
