@@ -38,6 +38,7 @@ import numpy as np
 from numba import njit, prange
 
 from uavswarm.kernels.common import _pair_law
+from uavswarm.kernels.stage import _rk4_unicycle
 from uavswarm.kernels.trig import (
     SMALL_LIMIT,
     TRIG_LIMIT,
@@ -319,26 +320,6 @@ def _sample_block(blk, p, theta, theta_r_prev, valid_prev, e, a, b, d0, proto32,
         dmin2_out[m] = np.float64(bmn[ln]) + bad[ln] * 0.0
 
 
-
-
-@njit(inline="always", **TRIG_OPTS)
-def _rk4_unicycle(px, py, th, v, w, dx, dy, h, n_sub, s1, c1, sh, ch):
-    """``n_sub`` RK4 steps of the unicycle from ``(px, py, th)`` with ``(v, ω)`` and the drift
-    ``(dx, dy)`` held, given ``sin``/``cos`` of ``θ`` and of ``hω/2``: the stage headings by
-    rotation, as :func:`uavswarm.kernels.stage._unicycle_rk4_one`."""
-    cf = (ch - sh) * (ch + sh)
-    sf = 2.0 * sh * ch
-    for _ in range(n_sub):
-        c2 = c1 * ch - s1 * sh
-        s2 = s1 * ch + c1 * sh
-        c4 = c1 * cf - s1 * sf
-        s4 = s1 * cf + c1 * sf
-        px = px + (h / 6.0) * (v * (c1 + 4.0 * c2 + c4) + 6.0 * dx)
-        py = py + (h / 6.0) * (v * (s1 + 4.0 * s2 + s4) + 6.0 * dy)
-        th = th + (h / 6.0) * (w + 2.0 * w + 2.0 * w + w)
-        c1 = c4
-        s1 = s4
-    return px, py, th
 
 
 CHUNK = 256

@@ -56,13 +56,11 @@ def cluster_step_p(f_rep, p, p_o, k_a, theta, theta_r_prev, valid_prev, k, k_ome
             active_out[b, i] = act
 
 
-@njit(**_OPTS)
-def _unicycle_rk4_one(px, py, th, v, w, dx, dy, h, n_sub):  # pragma: no cover - compiled
-    """One UAV of :func:`unicycle_rk4`: ``n_sub`` RK4 steps, the stage headings by rotation."""
-    c1 = math.cos(th)
-    s1 = math.sin(th)
-    ch = math.cos(0.5 * h * w)
-    sh = math.sin(0.5 * h * w)
+@njit(inline="always", **_OPTS)
+def _rk4_unicycle(px, py, th, v, w, dx, dy, h, n_sub, s1, c1, sh, ch):
+    """``n_sub`` RK4 steps of the unicycle from ``(px, py, th)`` with ``(v, ω)`` and the drift
+    ``(dx, dy)`` held, given ``sin``/``cos`` of ``θ`` and of ``hω/2``: the stage headings by
+    rotation (shared by :func:`_unicycle_rk4_one` and the lane kernels)."""
     cf = (ch - sh) * (ch + sh)
     sf = 2.0 * sh * ch
     for _ in range(n_sub):
@@ -76,6 +74,14 @@ def _unicycle_rk4_one(px, py, th, v, w, dx, dy, h, n_sub):  # pragma: no cover -
         c1 = c4
         s1 = s4
     return px, py, th
+
+
+@njit(**_OPTS)
+def _unicycle_rk4_one(px, py, th, v, w, dx, dy, h, n_sub):  # pragma: no cover - compiled
+    """One UAV of :func:`unicycle_rk4`: ``n_sub`` RK4 steps, the stage headings by rotation."""
+    a = 0.5 * h * w
+    return _rk4_unicycle(px, py, th, v, w, dx, dy, h, n_sub, math.sin(th), math.cos(th),
+                         math.sin(a), math.cos(a))
 
 
 @njit(parallel=True, **_OPTS)
