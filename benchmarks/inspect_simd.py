@@ -75,7 +75,7 @@ def main(argv: list[str] | None = None) -> None:
 
 def _lane_kernels(sch, dump: Path | None) -> None:
     """Instruction counts of the lane kernels, compiled serially without the cache."""
-    from uavswarm.kernels import lanes
+    from uavswarm.kernels import lanes, unicycle
     from uavswarm.kernels.trig import TRIG_OPTS
 
     opts = {**TRIG_OPTS, "cache": False}
@@ -98,12 +98,12 @@ def _lane_kernels(sch, dump: Path | None) -> None:
                   + ", ".join(f"{k} {v}" for k, v in counts.items()))
             if dump:
                 (dump / f"lanes_{name.split()[0]}_{np.dtype(dt).name}.s").write_text(asm)
-    rk4 = njit(**opts)(lanes.unicycle_rk4_lanes.py_func)
+    rk4 = njit(**opts)(unicycle.unicycle_rk4_lanes.py_func)
     xc = np.ascontiguousarray(x)
     rk4(xc, np.ones((b_n, n, 2)), np.zeros((b_n, n, 2)), 0.0125, 4, np.empty_like(xc))
     asm = next(iter(rk4.inspect_asm().values()))
     counts = {k: len(re.findall(v, asm)) for k, v in PATTERNS.items()}
-    print("lanes.unicycle_rk4_lanes: " + ", ".join(f"{k} {v}" for k, v in counts.items()))
+    print("unicycle.unicycle_rk4_lanes: " + ", ".join(f"{k} {v}" for k, v in counts.items()))
     if dump:
         (dump / "unicycle_rk4_lanes.s").write_text(asm)
 

@@ -31,10 +31,11 @@ compiled pair law, ``η`` look-up), :mod:`.cells` (cell-list construction), :mod
 (pair kernels over cells), :mod:`.allpairs` (batches of small swarms, pair-distance sums),
 :mod:`.stage` (fused controller step, plant RK4), :mod:`.vector` (the vectorised 2-D cell-list
 repulsion, SoA, float64 or float32), :mod:`.lanes` (batches of small swarms with the members
-in SIMD lanes: the clustering stage's control sample and the unicycle's RK4) and :mod:`.trig`
-(branch-free ``sin``/``cos``/``atan2``/``wrap`` that vectorise) -- and are re-exported here.
-This package is the leaf layer beneath :mod:`uavswarm.pairs`: it imports only
-:mod:`uavswarm.fields` (the pair law).
+in SIMD lanes: the clustering stage's control sample), :mod:`.unicycle` (the unicycle's RK4
+and velocity for many UAVs, vectorised), :mod:`.cache` (compare and copy for the sample
+cache) and :mod:`.trig` (branch-free ``sin``/``cos``/``atan2``/``wrap`` that
+vectorise) -- and are re-exported here.  This package is the leaf layer beneath
+:mod:`uavswarm.pairs`: it imports only :mod:`uavswarm.fields` (the pair law).
 """
 
 from __future__ import annotations
@@ -55,6 +56,7 @@ from uavswarm.kernels.allpairs import (  # noqa: F401
     repulsion_allpairs,
     too_close_later,
 )
+from uavswarm.kernels.cache import copy_into, same_contents  # noqa: F401
 from uavswarm.kernels.celllist import (  # noqa: F401
     MAX_OCCUPANCY,
     _count_pairs_cells,
@@ -91,14 +93,7 @@ from uavswarm.kernels.common import (  # noqa: F401
     _pair_law,
     schedule_lut,
 )
-from uavswarm.kernels.lanes import (  # noqa: F401
-    LANES,
-    cluster_sample_lanes,
-    copy_into,
-    same_contents,
-    unicycle_rk4_lanes,
-    unicycle_velocity_lanes,
-)
+from uavswarm.kernels.lanes import LANES, cluster_sample_lanes  # noqa: F401
 from uavswarm.kernels.stage import (  # noqa: F401
     _di_rk4,
     _unicycle_rk4_one,
@@ -108,6 +103,7 @@ from uavswarm.kernels.stage import (  # noqa: F401
     mission_rk4,
     unicycle_rk4,
 )
+from uavswarm.kernels.unicycle import CHUNK, unicycle_rk4_lanes, unicycle_velocity_lanes  # noqa: F401
 from uavswarm.kernels.vector import (  # noqa: F401
     TUPLE_TABLE,
     allpairs_soa_2d,

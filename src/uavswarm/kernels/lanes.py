@@ -1,5 +1,6 @@
 """Batches of small 2-D swarms with the batch members in SIMD lanes (issue 17): the clustering
-stage's control sample (pairs, form-P velocity law, angle law) and the unicycle's RK4 substeps.
+stage's control sample (pairs, minimum distance, form-P velocity law, angle law); the
+unicycle's RK4 for many UAVs is in :mod:`.unicycle`.
 
 Layout
     :data:`LANES` batch members form a block; a block's coordinates are copied into ``(N,
@@ -8,9 +9,9 @@ Layout
     it into vector code with every lane busy, whatever N (the per-member kernel of
     :mod:`.vector` vectorises over a UAV's partners instead, which for 20 UAVs leaves most
     lanes padding and ends every UAV with a horizontal sum).  Each pair is visited once
-    (Newton's third law).  The controller and the RK4 substeps run over the same lanes with the
-    branch-free ``sin``/``cos``/``atan2``/``wrap`` of :mod:`.trig` (the C library's would keep
-    those loops scalar).  Blocks are independent, so results do not depend on the thread count,
+    (Newton's third law).  The laws run over the same lanes with the branch-free
+    ``sin``/``cos``/``atan2``/``wrap`` of :mod:`.trig` (the C library's would keep those loops
+    scalar).  Blocks are independent, so results do not depend on the thread count,
     and a member's result does not depend on the members it shares a block with.
 
 Equality with the reference path
@@ -38,16 +39,13 @@ import numpy as np
 from numba import njit, prange
 
 from uavswarm.kernels.common import _pair_law
-from uavswarm.kernels.stage import _rk4_unicycle
 from uavswarm.kernels.trig import (
-    SMALL_LIMIT,
     TRIG_LIMIT,
     TRIG_OPTS,
     atan2,
     atan2_f32,
     sin_cos,
     sin_cos_f32,
-    sin_cos_small,
     wrap_angle,
     wrap_angle_f32,
 )
@@ -318,143 +316,3 @@ def _sample_block(blk, p, theta, theta_r_prev, valid_prev, e, a, b, d0, proto32,
             alpha_out[m, i] = oal[i, ln]
             active_out[m, i] = oact[i, ln] > 0.0
         dmin2_out[m] = np.float64(bmn[ln]) + bad[ln] * 0.0
-
-
-
-
-CHUNK = 256
-"""UAVs per parallel chunk of :func:`unicycle_rk4_lanes`."""
-
-
-@njit(parallel=True, **TRIG_OPTS)
-def unicycle_rk4_lanes(x, vw, dist, h, n_sub, out):
-    """:func:`uavswarm.kernels.stage.unicycle_rk4` (``n_sub`` RK4 steps of ``ẋ = v cos θ +
-    d_x``, ``ẏ = v sin θ + d_y``, ``θ̇ = ω``, command and drift held) with the branch-free
-    ``sin``/``cos`` of :mod:`.trig`, so the loop over UAVs vectorises; ``x, out (B, N, 3)``,
-    ``vw, dist (B, N, 2)``, C-contiguous."""
-    b_n, n, _ = x.shape
-    xf = x.reshape((b_n * n, 3))
-    uf = vw.reshape((b_n * n, 2))
-    df = dist.reshape((b_n * n, 2))
-    of = out.reshape((b_n * n, 3))
-    total = b_n * n
-    for c in prange((total + CHUNK - 1) // CHUNK):
-        u0 = c * CHUNK
-        u1 = min(u0 + CHUNK, total)
-        nu = u1 - u0
-        buf = np.empty((7, CHUNK))  # x, y, θ, v, ω, d_x, d_y of the chunk, unit stride
-        for u in range(nu):
-            buf[0, u] = xf[u0 + u, 0]
-            buf[1, u] = xf[u0 + u, 1]
-            buf[2, u] = xf[u0 + u, 2]
-            buf[3, u] = uf[u0 + u, 0]
-            buf[4, u] = uf[u0 + u, 1]
-            buf[5, u] = df[u0 + u, 0]
-            buf[6, u] = df[u0 + u, 1]
-        bx = buf[0]
-        by = buf[1]
-        bt = buf[2]
-        bv = buf[3]
-        bw = buf[4]
-        bdx = buf[5]
-        bdy = buf[6]
-        if n_sub == 4:  # the default: a constant trip count, unrolled, state in registers
-            for u in range(nu):
-                s1, c1 = sin_cos(bt[u])
-                sh, ch = sin_cos_small(0.5 * h * bw[u])
-                bx[u], by[u], bt[u] = _rk4_unicycle(bx[u], by[u], bt[u], bv[u], bw[u], bdx[u],
-                                                    bdy[u], h, 4, s1, c1, sh, ch)
-        else:
-            rot = np.empty((6, CHUNK))  # sin, cos of θ; of hω/2; of hω (double angle)
-            for u in range(nu):
-                rot[0, u], rot[1, u] = sin_cos(bt[u])
-                sh, ch = sin_cos_small(0.5 * h * bw[u])
-                rot[2, u] = sh
-                rot[3, u] = ch
-                rot[4, u] = 2.0 * sh * ch
-                rot[5, u] = (ch - sh) * (ch + sh)
-            for _ in range(n_sub):  # the substeps outside, so the loop over UAVs vectorises
-                for u in range(nu):
-                    s1 = rot[0, u]
-                    c1 = rot[1, u]
-                    sh = rot[2, u]
-                    ch = rot[3, u]
-                    sf = rot[4, u]
-                    cf = rot[5, u]
-                    c2 = c1 * ch - s1 * sh
-                    s2 = s1 * ch + c1 * sh
-                    c4 = c1 * cf - s1 * sf
-                    s4 = s1 * cf + c1 * sf
-                    v = bv[u]
-                    w = bw[u]
-                    bx[u] = bx[u] + (h / 6.0) * (v * (c1 + 4.0 * c2 + c4) + 6.0 * bdx[u])
-                    by[u] = by[u] + (h / 6.0) * (v * (s1 + 4.0 * s2 + s4) + 6.0 * bdy[u])
-                    bt[u] = bt[u] + (h / 6.0) * (w + 2.0 * w + 2.0 * w + w)
-                    rot[0, u] = s4
-                    rot[1, u] = c4
-        for u in range(nu):
-            of[u0 + u, 0] = bx[u]
-            of[u0 + u, 1] = by[u]
-            of[u0 + u, 2] = bt[u]
-        for u in range(u0, u1):  # scalar fix-up beyond the polynomial's range
-            th = xf[u, 2]
-            a = 0.5 * h * uf[u, 1]
-            if abs(th) <= TRIG_LIMIT and abs(a) <= SMALL_LIMIT:
-                continue
-            of[u, 0], of[u, 1], of[u, 2] = _rk4_unicycle(
-                xf[u, 0], xf[u, 1], th, uf[u, 0], uf[u, 1], df[u, 0], df[u, 1], h, n_sub,
-                math.sin(th), math.cos(th), math.sin(a), math.cos(a))
-
-
-@njit(**TRIG_OPTS)
-def same_contents(q, p):
-    """``True`` where the ``(B, N, dim)`` arrays ``q`` and ``p`` (either may be a strided view)
-    have the same shape and equal elements (NaN never equal, as ``np.array_equal``); stops at
-    the first difference and allocates nothing (the sample cache's check, twice as fast as
-    ``np.array_equal`` on a strided view)."""
-    if q.shape != p.shape:
-        return False
-    b_n, n, dim = p.shape
-    for m in range(b_n):
-        for i in range(n):
-            for k in range(dim):
-                if not q[m, i, k] == p[m, i, k]:
-                    return False
-    return True
-
-
-@njit(**TRIG_OPTS)
-def copy_into(q, p):
-    """``q[...] = p`` for ``(B, N, dim)`` arrays of one shape (``p`` may be a strided view):
-    the sample cache's copy, faster than ``np.copyto`` from a strided view."""
-    b_n, n, dim = p.shape
-    for m in range(b_n):
-        for i in range(n):
-            for k in range(dim):
-                q[m, i, k] = p[m, i, k]
-
-
-@njit(**TRIG_OPTS)
-def unicycle_velocity_lanes(theta, speed, out):
-    """``out[u] = speed[u] (cos θ_u, sin θ_u)`` for flat ``theta, speed (M,)`` (any strides)
-    and ``out (M, 2)``, the loop vectorised by the branch-free ``sin``/``cos`` (the C library
-    beyond :data:`uavswarm.kernels.trig.TRIG_LIMIT`)."""
-    m_n = theta.shape[0]
-    for c0 in range(0, m_n, CHUNK):
-        c1 = min(c0 + CHUNK, m_n)
-        buf = np.empty((3, CHUNK))
-        for u in range(c1 - c0):
-            buf[0, u] = theta[c0 + u]
-            buf[1, u] = speed[c0 + u]
-        for u in range(c1 - c0):
-            sn, cs = sin_cos(buf[0, u])
-            buf[2, u] = buf[1, u] * sn
-            buf[0, u] = buf[1, u] * cs
-        for u in range(c1 - c0):
-            th = theta[c0 + u]
-            if abs(th) <= TRIG_LIMIT:
-                out[c0 + u, 0] = buf[0, u]
-                out[c0 + u, 1] = buf[2, u]
-            else:
-                out[c0 + u, 0] = speed[c0 + u] * math.cos(th)
-                out[c0 + u, 1] = speed[c0 + u] * math.sin(th)
