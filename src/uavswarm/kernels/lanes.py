@@ -71,7 +71,7 @@ def _law_p(fx, fy, th, sn, cs, thr, thr_prev, valid, k, k_omega, v_lo, v_max, om
 
 
 @njit(**TRIG_OPTS)
-def _laws_f64(n, bx, by, bfx, bfy, lox, loy, bad, th, thp, val, pox, poy, k_a, k, k_omega, v_lo,
+def _laws_f64(n, bfx, bfy, bad, th, thp, val, pox, poy, k_a, k, k_omega, v_lo,
               v_max, omega_max, deadband, tc, rx, ry, px, py, ov, ow, oal, oact):
     """The form-P laws of a block in float64 (the reference arithmetic; :func:`_law_p` with the
     branch-free ``sin``/``cos``/``atan2`` of :mod:`.trig`); the results go to the block's
@@ -100,7 +100,7 @@ def _laws_f64(n, bx, by, bfx, bfy, lox, loy, bad, th, thp, val, pox, poy, k_a, k
 
 
 @njit(**TRIG_OPTS)
-def _laws_f32(n, bx, by, bfx, bfy, lox, loy, bad, th, thp, val, pox, poy, k_a, k, k_omega, v_lo,
+def _laws_f32(n, bfx, bfy, bad, th, thp, val, pox, poy, k_a, k, k_omega, v_lo,
               v_max, omega_max, deadband, tc, rx, ry, px, py, ov, ow, oal, oact):
     """The form-P laws of a block in float32 (``precision = "float32"``), :func:`_laws_f64`'s
     signature: the offset ``p_O - p`` and the heading wrapped to ``(-π, π]`` in float64 first
@@ -288,8 +288,8 @@ def _sample_block(blk, p, theta, theta_r_prev, valid_prev, e, a, b, d0, proto32,
                 fxj[ln] -= fx
                 fyj[ln] -= fy
                 bmn[ln] = d2 if d2 < bmn[ln] else bmn[ln]
-    laws(n, bx, by, bfx, bfy, lox, loy, bad, th, thp, val, pox, poy, k_a, k, k_omega, v_lo,
-         v_max, omega_max, deadband, tc, rx, ry, px, py, ov, ow, oal, oact)
+    laws(n, bfx, bfy, bad, th, thp, val, pox, poy, k_a, k, k_omega, v_lo, v_max, omega_max,
+         deadband, tc, rx, ry, px, py, ov, ow, oal, oact)
     for i in range(n):  # scalar fix-up: headings beyond the polynomial's range
         for ln in range(m1 - m0):
             t = th[i, ln]

@@ -55,34 +55,12 @@ def unicycle_rk4_lanes(x, vw, dist, h, n_sub, out):
                 sh, ch = sin_cos_small(0.5 * h * bw[u])
                 bx[u], by[u], bt[u] = _rk4_unicycle(bx[u], by[u], bt[u], bv[u], bw[u], bdx[u],
                                                     bdy[u], h, 4, s1, c1, sh, ch)
-        else:
-            rot = np.empty((6, CHUNK))  # sin, cos of θ; of hω/2; of hω (double angle)
+        else:  # other n_sub: the substeps looped, so this loop stays scalar (still exact)
             for u in range(nu):
-                rot[0, u], rot[1, u] = sin_cos(bt[u])
+                s1, c1 = sin_cos(bt[u])
                 sh, ch = sin_cos_small(0.5 * h * bw[u])
-                rot[2, u] = sh
-                rot[3, u] = ch
-                rot[4, u] = 2.0 * sh * ch
-                rot[5, u] = (ch - sh) * (ch + sh)
-            for _ in range(n_sub):  # the substeps outside, so the loop over UAVs vectorises
-                for u in range(nu):
-                    s1 = rot[0, u]
-                    c1 = rot[1, u]
-                    sh = rot[2, u]
-                    ch = rot[3, u]
-                    sf = rot[4, u]
-                    cf = rot[5, u]
-                    c2 = c1 * ch - s1 * sh
-                    s2 = s1 * ch + c1 * sh
-                    c4 = c1 * cf - s1 * sf
-                    s4 = s1 * cf + c1 * sf
-                    v = bv[u]
-                    w = bw[u]
-                    bx[u] = bx[u] + (h / 6.0) * (v * (c1 + 4.0 * c2 + c4) + 6.0 * bdx[u])
-                    by[u] = by[u] + (h / 6.0) * (v * (s1 + 4.0 * s2 + s4) + 6.0 * bdy[u])
-                    bt[u] = bt[u] + (h / 6.0) * (w + 2.0 * w + 2.0 * w + w)
-                    rot[0, u] = s4
-                    rot[1, u] = c4
+                bx[u], by[u], bt[u] = _rk4_unicycle(bx[u], by[u], bt[u], bv[u], bw[u], bdx[u],
+                                                    bdy[u], h, n_sub, s1, c1, sh, ch)
         for u in range(nu):
             of[u0 + u, 0] = bx[u]
             of[u0 + u, 1] = by[u]
