@@ -1,5 +1,5 @@
 """Benchmark 3: peak resident memory (``VmHWM``) of a short clustering-stage run at N = 1e5
-(paper density) with decimated recording, through ``uavswarm.mission.run_scenario``, in a fresh
+(paper density) with decimated recording, through ``uavswarm.sim.mission.run_scenario``, in a fresh
 subprocess."""
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ def hwm_mb():  # peak RSS of this process image (VmHWM; ru_maxrss survives exec 
 
 import numpy as np
 from uavswarm.config import load_scenario
-from uavswarm.mission import run_scenario
+from uavswarm.sim.mission import run_scenario
 n, steps = int(sys.argv[1]), int(sys.argv[2])
 rss0 = hwm_mb()
 side = 2.5 * n ** 0.5

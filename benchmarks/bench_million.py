@@ -1,5 +1,5 @@
 """Benchmark 6 (issue 17): a clustering-stage run of 10⁶ UAVs, 100 control samples, through
-``uavswarm.mission.run_scenario`` in a fresh subprocess: seconds per control sample (from the
+``uavswarm.sim.mission.run_scenario`` in a fresh subprocess: seconds per control sample (from the
 run's progress callback, so the seeded start is timed apart) and peak resident memory
 (``VmHWM``), with what the recording holds.  The start is uniform in a square of side
 ``2.5 m · √N`` (the paper's settled density) without a minimum spacing (``initial.min_spacing =
@@ -28,7 +28,7 @@ def hwm_mb():
 
 import numpy as np
 from uavswarm.config import load_scenario
-from uavswarm.mission import run_scenario
+from uavswarm.sim.mission import run_scenario
 n, steps, prec = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
 rss0 = hwm_mb()
 side = 2.5 * n ** 0.5  # the paper's settled spacing

@@ -1,5 +1,5 @@
 """Benchmark 2: batched Monte-Carlo of the clustering stage (1000 seeds × 20 UAVs) through
-``uavswarm.mission.run_scenario`` as one batch, against a Python loop of single runs and, when
+``uavswarm.sim.mission.run_scenario`` as one batch, against a Python loop of single runs and, when
 ``vmas`` imports, against VMAS (1000 vectorised environments × 20 holonomic agents) driven by
 the same APF forces as actions."""
 
@@ -12,8 +12,8 @@ import numpy as np
 
 from benchmarks.common import print_table
 from uavswarm.config import load_scenario
-from uavswarm.mission import run_scenario
 from uavswarm.pairs import choose_backend
+from uavswarm.sim.mission import run_scenario
 
 REPEATS = 3
 """The batched run (auto backend) and VMAS's stepping are each timed this many times (median)."""
@@ -34,8 +34,8 @@ def _engine_run(cfg: Any, x0: np.ndarray) -> Any:
     """The clustering stage of ``cfg`` from given initial states ``x0 (B, N, 3)`` (what
     ``run_scenario`` does after drawing the seeded starts), for timing against the JAX peer,
     which starts from the same arrays."""
-    from uavswarm.engine import Disturbance, simulate
-    from uavswarm.mission import pair_field_of, plant_of, stage_of
+    from uavswarm.sim.engine import Disturbance, simulate
+    from uavswarm.sim.mission import pair_field_of, plant_of, stage_of
 
     entry = stage_of(cfg)
     plant = plant_of(cfg, entry)
@@ -52,7 +52,7 @@ def _float32_error(base: Any, x0: np.ndarray) -> dict[str, float]:
     """What ``precision = "float32"`` costs on the lane path: one control sample of the
     clustering stage from the seeded starts ``x0`` in float32 and in float64 (the same
     controller), and the difference of the commands and forces."""
-    from uavswarm.mission import pair_field_of, stage_of
+    from uavswarm.sim.mission import pair_field_of, stage_of
 
     out = {}
     sig = {}
@@ -81,7 +81,7 @@ def _float32_error(base: Any, x0: np.ndarray) -> dict[str, float]:
 def _jax_vs_engine(base: Any, x0: np.ndarray, ref_final: np.ndarray) -> dict[str, Any]:
     """uavswarm's engine and the jitted JAX vmap from the same initial states, float64 and
     float32, timed alternately (median of :data:`REPEATS`); final states compared."""
-    from uavswarm.mission import schedule_of
+    from uavswarm.sim.mission import schedule_of
 
     out: dict[str, Any] = {}
     try:

@@ -22,8 +22,8 @@ import numpy as np
 
 from benchmarks.common import machine, markdown_table, print_table, write_json
 from uavswarm.config import load_scenario
-from uavswarm.mission import plant_of, run_scenario
 from uavswarm.placement import side_for
+from uavswarm.sim.mission import plant_of, run_scenario
 
 PLANTS = ("mission_hybrid", "lagged", "quad", "rotorpy")
 SIZES = (10, 20, 1000)

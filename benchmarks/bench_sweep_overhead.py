@@ -33,8 +33,8 @@ import psutil
 
 from uavswarm import sweep as sw
 from uavswarm.config import Scenario
-from uavswarm.mission import run_scenario
-from uavswarm.summary import summarize
+from uavswarm.sim.mission import run_scenario
+from uavswarm.sim.summary import summarize
 
 
 def sweep_text(preset: str, sets: list[str], seeds: int, batch_size: int) -> str:

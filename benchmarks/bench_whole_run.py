@@ -69,9 +69,9 @@ def run(n: int = 100_000, duration: float = 2.0) -> dict[str, Any]:
 def phases(n: int = 100_000, duration: float = 2.0, preset: str = "paper-mission") -> None:
     """Where one run's time goes, in this process (run it after :func:`run` for warm caches)."""
     from uavswarm.config import load_scenario
-    from uavswarm.io import to_dataset
-    from uavswarm.mission import initial_conditions, run_scenario, seed_streams
-    from uavswarm.summary import summarize
+    from uavswarm.io.trajectory import to_dataset
+    from uavswarm.sim.mission import initial_conditions, run_scenario, seed_streams
+    from uavswarm.sim.summary import summarize
     from uavswarm.viz.plots import save_run_plots
 
     cfg = load_scenario(preset=preset, overrides=[

@@ -15,7 +15,7 @@ import pstats
 import time
 
 from uavswarm.config import load_scenario
-from uavswarm.mission import run_scenario
+from uavswarm.sim.mission import run_scenario
 
 
 def main(argv: list[str] | None = None) -> None:

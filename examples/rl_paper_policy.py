@@ -14,9 +14,9 @@ import argparse
 import numpy as np
 
 from uavswarm.config import load_scenario
-from uavswarm.mission import run_scenario
-from uavswarm.rl import rollout_run
-from uavswarm.summary import summarize
+from uavswarm.rl.policy import rollout_run
+from uavswarm.sim.mission import run_scenario
+from uavswarm.sim.summary import summarize
 
 
 def main(argv: list[str] | None = None) -> None:

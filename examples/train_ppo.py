@@ -19,7 +19,8 @@ import warnings
 
 import numpy as np
 
-from uavswarm.rl import CentralisedSwarmEnv, paper_policy
+from uavswarm.rl.policy import paper_policy
+from uavswarm.rl.wrappers import CentralisedSwarmEnv
 
 TASK = ["n_agents=4", "stage=\"cruise\"", "initial.center=[30.0, 0.0]", "initial.side=10.0",
         "time.duration=10.0", "rl.k_neighbours=3"]

@@ -34,12 +34,12 @@ from uavswarm.control.olfati_saber import (
     sigma_norm,
     sigma_scalar,
 )
-from uavswarm.engine import Disturbance, simulate
 from uavswarm.metrics import deviation_energy
-from uavswarm.mission import run_scenario
 from uavswarm.plants import DoubleIntegrator
 from uavswarm.reaching import sat, super_twisting
-from uavswarm.summary import summarize
+from uavswarm.sim.engine import Disturbance, simulate
+from uavswarm.sim.mission import run_scenario
+from uavswarm.sim.summary import summarize
 
 D, R = 7.0, 8.4
 D_A = (math.sqrt(1 + 0.1 * 49) - 1) / 0.1  # ||7||_σ = 14.28992

@@ -18,14 +18,18 @@ import numpy as np
 import pytest
 
 from uavswarm.config import load_scenario
-from uavswarm.mission import run_scenario
 from uavswarm.reaching import residual_band
-from uavswarm.results.claim1 import continuous_reaching, cruise_tail_metrics, reaching_comparison
-from uavswarm.results.claim3 import segment_tables
-from uavswarm.results.common import Profile, sweep_toml
-from uavswarm.results.verdicts import verdicts
+from uavswarm.sim.mission import run_scenario
+from uavswarm.sim.summary import summarize
 from uavswarm.stats import mean_ci, paired
-from uavswarm.summary import summarize
+from uavswarm.studies.results.claim1 import (
+    continuous_reaching,
+    cruise_tail_metrics,
+    reaching_comparison,
+)
+from uavswarm.studies.results.claim3 import segment_tables
+from uavswarm.studies.results.common import Profile, sweep_toml
+from uavswarm.studies.results.verdicts import verdicts
 
 SEEDS = list(range(8))
 
@@ -92,7 +96,7 @@ def test_claim2_outer_uavs_do_not_oscillate_more() -> None:
     strict minimum (no unstable mode), and after a small seeded velocity kick the outer/inner
     RMS-amplitude ratio (geometric mean over 8 paired seeds, N = 10) is not above 1.2 -- its
     lower 95 % bound stays below the claim threshold."""
-    from uavswarm.experiments.prop1 import kick_experiment
+    from uavswarm.studies.prop1 import kick_experiment
 
     ke = kick_experiment("fixed", SEEDS[:6], params={"n_agents": 8}, kick_std=0.005,
                          duration=15.0, linear_check=False)
@@ -143,7 +147,7 @@ def test_table2_and_sweep_text() -> None:
         0.1608, 0.3007, 0.4406, 0.5804, 0.7203, 0.8601, 1.0]
     assert t["presets"]["paper-mission"] == {"schedule": "segmented", "rule": "A",
                                             "n_segments": 7, "stage": "mission"}
-    from uavswarm.sweep import parse_sweep
+    from uavswarm.sweep.spec import parse_sweep
 
     sw = parse_sweep(sweep_toml("x", "paper-cruise", ["time.duration=5"],
                                 {"cruise.law_params": [{"eps": 0.5}, {"eps": 1.0}],
@@ -154,7 +158,7 @@ def test_table2_and_sweep_text() -> None:
 @pytest.mark.slow
 def test_figures_tiny_smoke(tmp_path) -> None:
     """The whole pipeline on the tiny profile (~25-40 s on 2 shared cores)."""
-    from uavswarm.results import run_all
+    from uavswarm.studies.results import run_all
 
     s = run_all(tmp_path, profile="tiny", workers=1, progress=False)
     saved = json.loads((tmp_path / "summary.json").read_text())
@@ -191,7 +195,7 @@ def test_claim1_cell_uses_the_interval_bound() -> None:
     """Defect: the map graded the reaching slowdown by its mean, the paper point by its upper
     bound.  A cell whose mean slowdown is inside the tolerance but whose bound is not is not
     graded "holds"."""
-    from uavswarm.results.verdicts import grade_claim1_cell
+    from uavswarm.studies.results.verdicts import grade_claim1_cell
 
     ok = {"mean": 0.03, "lo": 0.02, "hi": 0.04}
     t_exp = 1.0

@@ -199,7 +199,7 @@ def test_collisions_are_stated_and_strict_fails(tmp_path):
 
 
 def test_metrics_json_keeps_nan_and_infinities_apart(tmp_path):
-    from uavswarm.summary import decode_metric, encode_metrics
+    from uavswarm.sim.summary import decode_metric, encode_metrics
 
     body = {"a": float("nan"), "b": float("inf"), "c": -float("inf"), "d": 1.5,
             "e": [float("inf"), 2.0], "f": {"g": float("nan")}}

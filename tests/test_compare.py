@@ -11,9 +11,9 @@ import pytest
 import typer
 from typer.testing import CliRunner
 
-from uavswarm import compare as C
-from uavswarm.compare_cli import compare_cmd
+from uavswarm.cli.compare import compare_cmd
 from uavswarm.config import ConfigError
+from uavswarm.studies import compare as C
 
 
 def _app() -> typer.Typer:

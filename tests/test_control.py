@@ -22,7 +22,7 @@ from uavswarm.control.cruise import (
     wrap,
 )
 from uavswarm.fields import fixed, net_force, segmented, swarm_potential
-from uavswarm.mission import run_scenario, schedule_of
+from uavswarm.sim.mission import run_scenario, schedule_of
 
 
 def test_cruise_equations_by_hand():

@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 
-from uavswarm.engine import Disturbance, Gust, SimulationError, simulate
 from uavswarm.fields import segmented
 from uavswarm.models import (
     clip_unicycle,
@@ -14,6 +13,7 @@ from uavswarm.models import (
 )
 from uavswarm.pairs import PairField
 from uavswarm.plants import DoubleIntegrator, Unicycle
+from uavswarm.sim.engine import Disturbance, Gust, SimulationError, simulate
 
 
 def test_double_integrator_rhs_and_exact_rk4():

@@ -11,9 +11,9 @@ import pytest
 from uavswarm.config import load_scenario
 from uavswarm.control.apf import ApfController
 from uavswarm.control.baselines import Baseline, BaselineParams, baselines
-from uavswarm.engine import SimulationError
-from uavswarm.mission import initial_conditions, run_scenario, seed_streams
-from uavswarm.summary import summarize
+from uavswarm.sim.engine import SimulationError
+from uavswarm.sim.mission import initial_conditions, run_scenario, seed_streams
+from uavswarm.sim.summary import summarize
 
 SEEDS = list(range(16))
 SETS = ["stage=\"baseline\"", "baseline.name=\"test_unstable_one\"", "n_agents=5",

@@ -22,7 +22,7 @@ from typer.testing import CliRunner
 from uavswarm.cli import app
 from uavswarm.config import ConfigError, Scenario, load_scenario, schema_rows
 from uavswarm.errors import MAX_LINE
-from uavswarm.sweep import parse_sweep
+from uavswarm.sweep.spec import parse_sweep
 
 
 def leaf_annotations(model: type[BaseModel] = Scenario, prefix: str = "") -> dict[str, object]:
@@ -228,7 +228,7 @@ sweep_files = st.one_of(
 @fuzz(300)
 @given(data=sweep_files)
 def test_fuzz_sweep_files(tmp_path_factory, data: bytes) -> None:
-    from uavswarm.sweep import load_sweep
+    from uavswarm.sweep.spec import load_sweep
 
     d = tmp_path_factory.mktemp("sweep")
     (d / "dir").mkdir()

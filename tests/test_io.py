@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from uavswarm.config import load_scenario
-from uavswarm.io import full_record, open_trajectory, to_dataset, write_dataset
-from uavswarm.mission import run_scenario
+from uavswarm.io.trajectory import full_record, open_trajectory, to_dataset, write_dataset
+from uavswarm.sim.mission import run_scenario
 
 
 @pytest.fixture(scope="module")

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import pytest
 
-from uavswarm import outdir
+from uavswarm.io import outdir
 
 RUN = [sys.executable, "-m", "uavswarm.cli", "run", "--preset", "paper-cluster", "--set",
        "n_agents=8", "--set", "time.duration=10", "--quiet", "--force"]

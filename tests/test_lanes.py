@@ -17,9 +17,9 @@ from uavswarm.config import load_scenario
 from uavswarm.control.cluster import ClusterController
 from uavswarm.fields import make_schedule
 from uavswarm.kernels.trig import TRIG_LIMIT, atan2, sin_cos, sin_cos_small, wrap_angle
-from uavswarm.mission import run_scenario
 from uavswarm.models import rk4_step, unicycle_rhs
 from uavswarm.pairs import PairField
+from uavswarm.sim.mission import run_scenario
 
 
 @njit

@@ -10,14 +10,11 @@ import uavswarm
 from uavswarm import fields, kernels
 
 SRC = Path(uavswarm.__file__).resolve().parent
-CORE = ["fields", "reaching", "models", "plants", "pairs", "metrics", "metrics_series",
-        "stability", "registry", "sensing", "faults", "resilience",
-        "vehicles.quad_dynamics", "vehicles.vehicle_params",
-        "vehicles.adapters", "vehicles.quad_plants", "vehicles.lagged_fit",
-        *[f"{pkg}.{p.stem}" for pkg in ("control", "kernels") for p in (SRC / pkg).glob("*.py")]]
-FORBIDDEN = {"engine", "mission", "config", "io", "summary", "sweep", "sweep_cli", "cli",
-             "compare", "compare_cli", "figures", "figures_cli", "plugins", "viz",
-             "experiments", "neighbors"}
+CORE = ["fields", "reaching", "models", "plants.__init__", "pairs", "metrics.__init__",
+        "metrics.series", "stability", "registry", "sensing", "faults", "resilience",
+        *[f"{pkg}.{p.stem}" for pkg in ("control", "kernels", "vehicles")
+          for p in (SRC / pkg).glob("*.py")]]
+FORBIDDEN = {"sim", "config", "io", "sweep", "cli", "studies", "viz", "rl"}
 
 
 def _imports(path: Path) -> set[str]:

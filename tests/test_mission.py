@@ -7,10 +7,10 @@ import pytest
 
 from uavswarm import metrics
 from uavswarm.config import load_scenario
-from uavswarm.mission import run_scenario, spaced_uniform
 from uavswarm.pairs import choose_backend
 from uavswarm.placement import max_spaced_uniform
-from uavswarm.summary import summarize
+from uavswarm.sim.mission import run_scenario, spaced_uniform
+from uavswarm.sim.summary import summarize
 
 SEEDS = [0, 1, 2, 3]
 

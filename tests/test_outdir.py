@@ -1,4 +1,4 @@
-"""The --out rule (uavswarm.outdir, docs/cli.md): a run never replaces or deletes a file it did
+"""The --out rule (uavswarm.io.outdir, docs/cli.md): a run never replaces or deletes a file it did
 not write; a rerun replaces exactly its own files; a publication stopped at any step leaves no
 result that reads as complete; stale staging is removed by the next run."""
 
@@ -14,8 +14,8 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from uavswarm import outdir
 from uavswarm.cli import app
+from uavswarm.io import outdir
 
 RUN = ["run", "--preset", "paper-cluster", "--set", "time.duration=2", "--set", "n_agents=5",
        "--quiet"]

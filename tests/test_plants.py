@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from uavswarm.config import ConfigError, load_scenario
-from uavswarm.mission import plant_of, run_scenario
 from uavswarm.plants import DoubleIntegrator, Edit, MissionPlant, Plant, Unicycle, plants
+from uavswarm.sim.mission import plant_of, run_scenario
 
 SHORT = ["time.duration=2.0", "n_agents=6", "initial.side=20"]
 

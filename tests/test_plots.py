@@ -50,8 +50,8 @@ def test_large_swarm_plots_draw_a_bounded_number_of_paths() -> None:
 
 # ---------------------------------------------------------------- labels, axes, seeds, 3-D
 def _run_dataset(*overrides: str, seeds: int = 1) -> xr.Dataset:
-    from uavswarm.io import to_dataset
-    from uavswarm.mission import run_scenario
+    from uavswarm.io.trajectory import to_dataset
+    from uavswarm.sim.mission import run_scenario
 
     cfg = load_scenario(preset="paper-mission", overrides=["n_agents=5", "time.duration=3",
                                                            *overrides])
@@ -99,8 +99,8 @@ def test_multi_seed_plots_say_which_seed() -> None:
 
 
 def test_three_d_runs_get_three_d_axes() -> None:
-    from uavswarm.io import to_dataset
-    from uavswarm.mission import run_scenario
+    from uavswarm.io.trajectory import to_dataset
+    from uavswarm.sim.mission import run_scenario
 
     cfg = load_scenario(preset="paper-cruise", overrides=[
         "n_agents=4", "time.duration=2", "dim=3", "field.p_o=[0.0, 0.0, 10.0]",

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from uavswarm.sweep import run_task
+from uavswarm.sweep.tasks import run_task
 
 ROOT = Path(__file__).resolve().parents[1]
 SHORT = ["--set", "time.duration=2.0", "--set", "n_agents=6", "--set", "initial.side=20"]

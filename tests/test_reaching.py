@@ -158,7 +158,7 @@ def test_band_of_the_simulated_loop(law, params):
     zero-order-hold double-integrator loop at Tc = 0.1.  Engine cruise (one UAV, at rest at
     its reference) against the exact 2-cycle with the sliding slope c, at several Tc."""
     from uavswarm.config import load_scenario
-    from uavswarm.mission import run_scenario
+    from uavswarm.sim.mission import run_scenario
 
     for tc in (0.02, 0.05, 0.1):
         cfg = load_scenario(preset="paper-cruise", overrides=[

@@ -10,9 +10,9 @@ from pathlib import Path
 
 import pytest
 
-from uavswarm.results.prose import facts, trend
-from uavswarm.results.report import render_results
-from uavswarm.results.verdicts import overall
+from uavswarm.studies.results.prose import facts, trend
+from uavswarm.studies.results.report import render_results
+from uavswarm.studies.results.verdicts import overall
 
 ROOT = Path(__file__).resolve().parents[1]
 SUMMARY = ROOT / "docs" / "img" / "results" / "summary.json"
@@ -32,7 +32,7 @@ def _flip_ratio(r: dict) -> None:
 def test_docs_page_is_the_rendering_of_its_summary(summary: dict) -> None:
     """docs/results.md is exactly what the template makes of the committed summary.json (plus
     the marked sections other commands own, e.g. ``uavswarm robustness --docs``)."""
-    from uavswarm.doc_sections import compose, sections
+    from uavswarm.io.sections import compose, sections
 
     text = (ROOT / "docs" / "results.md").read_text()
     assert text == compose(render_results(summary, img_prefix="img/results/"), sections(text))
@@ -136,7 +136,7 @@ def test_trend_and_verdict_words() -> None:
 
 def test_claim4_is_ours_and_graded_with_its_map(summary: dict) -> None:
     """Defect: claim 4 was graded "holds" without a regime map and labelled as the paper's."""
-    from uavswarm.results.verdicts import verdicts
+    from uavswarm.studies.results.verdicts import verdicts
 
     s = copy.deepcopy(summary)
     raw = s["monte_carlo"]["mission"]["raw"]
@@ -157,7 +157,8 @@ def test_plots_draw_config_values() -> None:
     """Defect: the cluster plot drew d_s with a hard-coded axhline(0.3)."""
     import numpy as np
 
-    from uavswarm.results.plots import SCHEDULES, plot_cluster
+    from uavswarm.studies.results.common import SCHEDULES
+    from uavswarm.studies.results.plots import plot_cluster
 
     t = np.linspace(0, 1, 5)
     sch = {k: {"t": t, "C_t": t, "Cbar_t": t, "speed_t": t + 1, "tmin": t, "dmin_t": t + 1}

@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 
 from uavswarm.config import ConfigError, load_scenario
-from uavswarm.mission import run_scenario
+from uavswarm.rewards import Transition, reward_terms, total_reward
 from uavswarm.rl.observations import Layout, nearest_within, observe
 from uavswarm.rl.policy import paper_policy, rollout, rollout_run
-from uavswarm.rl.rewards import Transition, reward_terms, total_reward
 from uavswarm.rl.vector import SwarmVectorEnv
-from uavswarm.summary import summarize
+from uavswarm.sim.mission import run_scenario
+from uavswarm.sim.summary import summarize
 
 pytest.importorskip("pettingzoo")
 pytest.importorskip("gymnasium")
@@ -31,7 +31,7 @@ def small(preset: str, *extra: str):
 def test_pettingzoo_parallel_api_and_seed_tests(preset):
     from pettingzoo.test import parallel_api_test, parallel_seed_test
 
-    from uavswarm.rl import SwarmParallelEnv
+    from uavswarm.rl.env import SwarmParallelEnv
 
     env = SwarmParallelEnv(preset=preset, overrides=SMALL)
     parallel_api_test(env, num_cycles=1000)
@@ -43,7 +43,7 @@ def test_pettingzoo_parallel_api_and_seed_tests(preset):
 def test_gymnasium_check_env_on_the_centralised_wrapper(preset):
     from gymnasium.utils.env_checker import check_env
 
-    from uavswarm.rl import CentralisedSwarmEnv
+    from uavswarm.rl.wrappers import CentralisedSwarmEnv
 
     env = CentralisedSwarmEnv(preset=preset, overrides=SMALL)
     with warnings.catch_warnings(record=True) as caught:
@@ -280,7 +280,7 @@ def test_bad_rl_keys_name_the_field(override, words):
 
 
 def test_render_draws_the_paths_and_rollout_returns_rewards():
-    from uavswarm.rl import SwarmParallelEnv
+    from uavswarm.rl.env import SwarmParallelEnv
 
     env = SwarmParallelEnv(small("paper-mission", "time.duration=1"), render_mode="rgb_array")
     obs, _ = env.reset(seed=0)

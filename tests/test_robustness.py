@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from uavswarm import robustness as RB
-from uavswarm import robustness_report as RR
+from uavswarm.studies.robustness import report as RR
+from uavswarm.studies.robustness import study as RB
 
 V_OK, V_BAD = RB.Verdict(True, "fine"), RB.Verdict(False, "ratio 1.3 [1.1, 1.5]")
 
@@ -55,7 +55,7 @@ def test_tiny_table_end_to_end(tmp_path):
     body = page.read_text()
     assert body.startswith("# Results\n\nkept\n") and body.count("<!-- robustness:begin") == 1
     assert body.endswith("<!-- robustness:end -->\n")
-    from uavswarm.doc_sections import compose, sections
+    from uavswarm.io.sections import compose, sections
 
     assert compose("# Results\n\nkept\n", sections(body)) == body  # what figures --docs keeps
 

@@ -7,9 +7,9 @@ import pytest
 
 from uavswarm.config import ConfigError, load_scenario
 from uavswarm.faults import FROZEN, OBSTACLE, REMOVED
-from uavswarm.mission import run_scenario
 from uavswarm.sensing import SensingModel, k_nearest, observe, sense, sensed_repulsion
-from uavswarm.summary import summarize
+from uavswarm.sim.mission import run_scenario
+from uavswarm.sim.summary import summarize
 
 D0 = 14.3
 

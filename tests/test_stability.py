@@ -7,8 +7,8 @@ import pytest
 from scipy.optimize import brentq
 
 from uavswarm import stability as st
-from uavswarm.experiments.prop1 import kick_experiment, linear_analysis, outer_inner_ratio
 from uavswarm.fields import khatib_f, khatib_f_prime, make_schedule
+from uavswarm.studies.prop1 import kick_experiment, linear_analysis, outer_inner_ratio
 
 K_A, D0, C = 0.01, 14.3, 0.5
 P_O = np.zeros(2)

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy import stats as sst
 
-import uavswarm.compare
-import uavswarm.sweep
+import uavswarm.studies.compare
+import uavswarm.sweep.run
 from uavswarm.stats import decide, mean_ci, paired, t975
 
 
@@ -22,7 +22,7 @@ def test_mean_ci_is_student_t() -> None:
 
 def test_cli_metrics_interval_uses_student_t() -> None:
     """Defect: `uavswarm run` wrote mean ± 1.96 s/√n (0.46× too narrow at 3 seeds)."""
-    from uavswarm.summary import aggregate as _aggregate  # what `uavswarm run` calls
+    from uavswarm.sim.summary import aggregate as _aggregate  # what `uavswarm run` calls
 
     rows = [{"seed": float(i), "m": v} for i, v in enumerate([1.0, 2.0, 4.0])]
     agg = _aggregate(rows)
@@ -32,8 +32,8 @@ def test_cli_metrics_interval_uses_student_t() -> None:
 
 def test_one_quantile_function() -> None:
     """Defect: `_t975` was implemented three times (figures, compare, sweep)."""
-    assert not hasattr(uavswarm.compare, "_t975")
-    assert not hasattr(uavswarm.sweep, "_t975")
+    assert not hasattr(uavswarm.studies.compare, "_t975")
+    assert not hasattr(uavswarm.sweep.run, "_t975")
 
 
 def test_paired_and_decide() -> None:

@@ -17,7 +17,7 @@ import typer
 from typer.testing import CliRunner
 
 from uavswarm import sweep as sw
-from uavswarm.sweep_cli import sweep_app
+from uavswarm.cli.sweep import sweep_app
 
 PY = sys.executable
 TINY = """
@@ -159,7 +159,7 @@ def test_malformed_cli_exit_2_nothing_written(tmp_path: Path) -> None:
     r = runner.invoke(sweep_app, ["status", str(tmp_path)])
     assert r.exit_code == 2 and "not a sweep output directory" in r.output
     # through the subprocess entry point as well
-    p = subprocess.run([PY, "-m", "uavswarm.sweep_cli", str(bad), "--out", str(out)],
+    p = subprocess.run([PY, "-m", "uavswarm.cli.sweep", str(bad), "--out", str(out)],
                        capture_output=True, text=True, timeout=60)
     assert p.returncode == 2, p.stderr
     lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
@@ -241,7 +241,9 @@ def test_local_cluster_sweep_cli(tmp_path: Path) -> None:
 
 
 def test_local_dashboard_on_loopback_only() -> None:
-    kw = sw._local_cluster_kwargs(1)
+    from uavswarm.sweep.run import _local_cluster_kwargs
+
+    kw = _local_cluster_kwargs(1)
     assert kw["dashboard_address"].startswith("127.0.0.1:") and kw["host"] == "127.0.0.1"
 
 
@@ -340,7 +342,7 @@ def external_cluster(tmp_path: Path):
 
         with Client(address, timeout=30) as c:
             c.wait_for_workers(2, timeout=60)
-            c.run(lambda: __import__("uavswarm.mission"))  # warm imports
+            c.run(lambda: __import__("uavswarm.sim.mission"))  # warm imports
         yield address, workers
     finally:
         for p in reversed(procs):
@@ -375,7 +377,7 @@ def test_external_scheduler_by_address(tmp_path: Path, external_cluster) -> None
 def test_unreachable_scheduler_exit_2(tmp_path: Path) -> None:
     f = write(tmp_path, TINY)
     out = tmp_path / "out"
-    p = subprocess.run([PY, "-m", "uavswarm.sweep_cli", str(f), "--out", str(out),
+    p = subprocess.run([PY, "-m", "uavswarm.cli.sweep", str(f), "--out", str(out),
                         "--scheduler", "tcp://127.0.0.1:9", "--connect-timeout", "2"],
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 2 and "cannot connect" in p.stderr, p.stderr
@@ -417,7 +419,7 @@ def test_driver_killed_and_resumed(tmp_path: Path) -> None:
     case lost or duplicated, IDs as expected; no temporary file is read as a result."""
     f = write(tmp_path, SLOW)
     out = tmp_path / "out"
-    cmd = [PY, "-m", "uavswarm.sweep_cli", str(f), "--out", str(out), "--workers", "2",
+    cmd = [PY, "-m", "uavswarm.cli.sweep", str(f), "--out", str(out), "--workers", "2",
            "--no-progress"]
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                          start_new_session=True)

@@ -8,12 +8,12 @@ import pytest
 import xarray as xr
 
 from uavswarm.config import load_scenario
-from uavswarm.mission import run_scenario
-from uavswarm.summary import summarize
+from uavswarm.plants.vehicle import QuadPlant, rotorpy_available
+from uavswarm.sim.mission import run_scenario
+from uavswarm.sim.summary import summarize
 from uavswarm.vehicles import adapters
-from uavswarm.vehicles import quad_dynamics as qd
-from uavswarm.vehicles import vehicle_params as vp
-from uavswarm.vehicles.quad_plants import QuadPlant, rotorpy_available
+from uavswarm.vehicles import dynamics as qd
+from uavswarm.vehicles import params as vp
 
 needs_rotorpy = pytest.mark.skipif(
     not rotorpy_available(), reason="rotorpy not installed: pip install 'uavswarm[quad]' "
@@ -138,7 +138,7 @@ def test_quad_does_not_depend_on_the_rk4_step():
 
 def test_lagged_transition_is_exact():
     """The lagged plant's step equals the ODE solution (fine RK4) over one inner step."""
-    from uavswarm.vehicles.quad_plants import lagged_transition
+    from uavswarm.plants.vehicle import lagged_transition
 
     tau, c, dt = 0.18, 0.25, 0.01
     phi, gu, ge = lagged_transition(tau, c, dt)
@@ -158,7 +158,7 @@ def test_lagged_transition_is_exact():
 @pytest.mark.slow
 @pytest.mark.parametrize("name", vp.VEHICLES)
 def test_lagged_fit_is_the_stored_one(name):
-    from uavswarm.vehicles.lagged_fit import LAGGED_FIT, fit_lagged
+    from uavswarm.plants.lag_fit import LAGGED_FIT, fit_lagged
 
     tau, c_d, rms = fit_lagged(name)
     np.testing.assert_allclose((tau, c_d), LAGGED_FIT[name], rtol=1e-3)
@@ -210,8 +210,8 @@ def test_cli_run_writes_the_extras(tmp_path, plant, duration):
 
 @pytest.mark.slow
 def test_realism_study_tiny(tmp_path):
-    """``uavswarm.vehicles.realism`` end to end on a tiny case: files, tables, verdicts."""
-    from uavswarm.vehicles import realism
+    """``uavswarm.studies.realism`` end to end on a tiny case: files, tables, verdicts."""
+    from uavswarm.studies import realism
 
     docs = tmp_path / "docs"
     docs.mkdir()
@@ -240,7 +240,7 @@ def _fake_study(tv: float, band: float, verdict: str) -> dict:
 def test_realism_sentences_follow_the_numbers():
     """The realism section's directions and verdicts are read off the study: the opposite
     effect flips the sentence."""
-    from uavswarm.vehicles.realism import words
+    from uavswarm.studies.realism import words
 
     good = words(_fake_study(0.05, 0.5, "holds"))
     bad = words(_fake_study(20.0, 3.0, "does not hold"))

@@ -34,7 +34,7 @@ from uavswarm.metrics import metric_functions
 from uavswarm.pairs import PairField
 from uavswarm.plants import DoubleIntegrator, plants
 from uavswarm.reaching import LawParams, reaching_laws
-from uavswarm.summary import Context, register_summary
+from uavswarm.sim.summary import Context, register_summary
 
 Array = np.ndarray
 

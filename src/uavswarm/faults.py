@@ -81,7 +81,7 @@ def _hit(ev: Any, b: int, n: int, rngs: Sequence[np.random.Generator]) -> Array:
 
 def fault_events(faults: Any, b: int, n: int, rngs: Sequence[np.random.Generator]
                  ) -> tuple[FaultEvent, ...]:
-    """The events of a ``[faults]`` table (:class:`uavswarm.sensing_config.FaultsConfig`) for
+    """The events of a ``[faults]`` table (:class:`uavswarm.config.tables.FaultsConfig`) for
     ``b`` members of ``n`` UAVs, in time order (stable: lose, freeze, actuator); ``rngs`` one
     fault stream per member, drawn from for ``count`` events in that order."""
     lost = REMOVED if faults.mode == "remove" else OBSTACLE

@@ -88,19 +88,19 @@ backends.register("allpairs", Backend(_allpairs_repulsion, _allpairs_stats,
 
 
 def _celllist_repulsion(p: Array, schedule: PiecewiseAffine) -> Array:
-    from uavswarm.kernels import repulsion_celllist
+    from uavswarm.kernels.celllist import repulsion_celllist
 
     return repulsion_celllist(p, schedule.edges, schedule.a, schedule.b)
 
 
 def _celllist_stats(p: Array, d0: float) -> tuple[Array, Array]:
-    from uavswarm.kernels import neighbour_stats_celllist
+    from uavswarm.kernels.celllist import neighbour_stats_celllist
 
     return neighbour_stats_celllist(p, d0)
 
 
 def _celllist_min_distance(p: Array) -> Array:
-    from uavswarm.kernels import min_distance_celllist
+    from uavswarm.kernels.celllist import min_distance_celllist
 
     return min_distance_celllist(p)
 
@@ -129,19 +129,19 @@ backends.register("celllist", Backend(_celllist_repulsion, _celllist_stats,
 
 
 def _compiled_allpairs_repulsion(p: Array, schedule: PiecewiseAffine) -> Array:
-    from uavswarm.kernels import repulsion_allpairs
+    from uavswarm.kernels.allpairs import repulsion_allpairs
 
     return repulsion_allpairs(p, schedule.edges, schedule.a, schedule.b)
 
 
 def _compiled_allpairs_stats(p: Array, d0: float) -> tuple[Array, Array]:
-    from uavswarm.kernels import neighbour_stats_allpairs
+    from uavswarm.kernels.allpairs import neighbour_stats_allpairs
 
     return neighbour_stats_allpairs(p, d0)
 
 
 def _compiled_allpairs_min_distance(p: Array) -> Array:
-    from uavswarm.kernels import min_distance_allpairs
+    from uavswarm.kernels.allpairs import min_distance_allpairs
 
     return min_distance_allpairs(p)
 
@@ -182,7 +182,7 @@ def neighbour_pairs(p: Array, d0: float, backend: str = "celllist") -> Array:
     if backend == "allpairs":
         _, d = pair_geometry(pb)
         return np.argwhere(d <= d0).astype(np.int64)
-    from uavswarm.kernels import neighbour_pairs_celllist
+    from uavswarm.kernels.celllist import neighbour_pairs_celllist
 
     return neighbour_pairs_celllist(pb, d0)
 
@@ -208,7 +208,7 @@ class _LastSample:
         if q.shape != p.shape:
             return None
         if p.ndim == 3 and p.dtype == np.float64:
-            from uavswarm.kernels import same_contents
+            from uavswarm.kernels.cache import same_contents
 
             return sample if same_contents(q, p) else None  # no temporaries
         return sample if np.array_equal(q, p) else None
@@ -218,7 +218,7 @@ class _LastSample:
         if hit is not None and hit[0].shape == p.shape and hit[0].dtype == p.dtype:
             q = hit[0]  # private to this cache: refilled in place (no new pages to fault in)
             if p.ndim == 3 and p.dtype == np.float64:
-                from uavswarm.kernels import copy_into
+                from uavswarm.kernels.cache import copy_into
 
                 copy_into(q, p)
             else:

@@ -1,5 +1,5 @@
 """How densely uniform random starts can be spaced: the feasibility bound behind
-:func:`uavswarm.mission.spaced_uniform` and the scenario check of ``initial``."""
+:func:`uavswarm.sim.mission.spaced_uniform` and the scenario check of ``initial``."""
 
 from __future__ import annotations
 
@@ -27,7 +27,7 @@ def side_for(n: int, dim: int, min_spacing: float) -> float:
 
 
 def max_spaced_uniform(dim: int, side: float, min_spacing: float) -> int | float:
-    """The most points :func:`uavswarm.mission.spaced_uniform` could ever place: balls of diameter
+    """The most points :func:`~uavswarm.sim.mission.spaced_uniform` could place: balls of diameter
     ``min_spacing`` at the random-placement saturation coverage :data:`JAMMING_COVERAGE` of a
     cube of side ``side + min_spacing`` (centres within ``side``); ``inf`` beyond 1e300."""
     cover = JAMMING_COVERAGE.get(dim, 0.3841)

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from uavswarm.metrics_series import _stays_time
+from uavswarm.metrics.series import _stays_time
 from uavswarm.sensing import graph_components
 
 Array = np.ndarray

@@ -10,7 +10,7 @@ v)``; ``"heading"``: ``init(p0, θ0)``, ``step(state, t, p, θ)``), the signals 
 
 A :class:`Mission` is stages flown in sequence by every batch member on one hybrid plant, with
 a switch rule and a hand-off (the built-in ``mission``: ``cruise`` then ``cluster``, registered
-by :mod:`uavswarm.mission`, where its switch rule and hand-off live).  The summary's stage masks
+by :mod:`uavswarm.sim.mission`, where its switch rule and hand-off live).  The summary's stage masks
 and the recorded ``stage`` signal come from these entries, not from string compares.
 
 Register a stage::

@@ -239,7 +239,7 @@ def min_distance_allpairs(p: Array) -> Array:
 @njit(**_OPTS)
 def too_close_later(p, r, out):
     """``out[j] = True`` where some ``i < j`` has ``||p_i - p_j|| <= r`` (the spacing check of
-    seeded starts, :func:`uavswarm.mission.spaced_uniform`); ``p (N, dim)``."""
+    seeded starts, :func:`uavswarm.sim.mission.spaced_uniform`); ``p (N, dim)``."""
     n, dim = p.shape
     for j in range(n):
         out[j] = False

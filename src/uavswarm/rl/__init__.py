@@ -7,7 +7,7 @@
   :func:`rollout` / :func:`rollout_run` to compare it with ``uavswarm run``.
 
 The PettingZoo and Gymnasium classes need the optional extra ``rl`` (``pip install
-uavswarm[rl]``); they are imported on first use, so :mod:`uavswarm.rl.rewards` and the vector
+uavswarm[rl]``); they are imported on first use, so :mod:`uavswarm.rewards` and the vector
 environment work without it.
 """
 
@@ -25,7 +25,7 @@ _WHERE = {
     "PaperPolicy": "uavswarm.rl.policy",
     "rollout": "uavswarm.rl.policy",
     "rollout_run": "uavswarm.rl.policy",
-    "reward_terms": "uavswarm.rl.rewards",
+    "reward_terms": "uavswarm.rewards",
 }
 
 __all__ = sorted(_WHERE)

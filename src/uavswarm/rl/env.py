@@ -29,7 +29,7 @@ def render_episode(venv: SwarmVectorEnv) -> Array:
     as an RGB array ``(H, W, 3)``."""
     import matplotlib.pyplot as plt
 
-    from uavswarm.io import to_dataset
+    from uavswarm.io.trajectory import to_dataset
     from uavswarm.rl.policy import episode_run
     from uavswarm.viz.plots import plot_trajectories
 

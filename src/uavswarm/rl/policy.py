@@ -11,7 +11,8 @@ equal ``uavswarm run``'s up to summation-order rounding; fewer neighbours give a
 field (the decentralised controller of a UAV that senses only its K nearest).
 
 :func:`rollout_run` rolls a policy out on a recording :class:`~uavswarm.rl.vector.SwarmVectorEnv`
-and returns the result as a :class:`uavswarm.mission.Run`, so :func:`uavswarm.summary.summarize`
+and returns the result as a :class:`~uavswarm.sim.mission.Run`, so
+:func:`~uavswarm.sim.summary.summarize`
 gives the very metrics ``uavswarm run`` writes to ``metrics.json``.
 """
 
@@ -23,18 +24,18 @@ from typing import Any
 import numpy as np
 
 from uavswarm.config import Scenario
-from uavswarm.engine import SimResult
 from uavswarm.fields import PiecewiseAffine, khatib_weight
-from uavswarm.mission import Run, _idle, _masked, schedule_of, stage_of
 from uavswarm.rl.observations import Layout
 from uavswarm.rl.vector import SwarmVectorEnv
+from uavswarm.sim.engine import SimResult
+from uavswarm.sim.mission import Run, _idle, _masked, schedule_of, stage_of
 from uavswarm.stages import CLUSTER_SIGNALS, CRUISE_SIGNALS, stage_names, stages
 
 Array = np.ndarray
 
 
 class ObservedField:
-    """The pair field of :class:`uavswarm.neighbors.PairField` evaluated on each agent's
+    """The pair field of :class:`uavswarm.pairs.PairField` evaluated on each agent's
     observed neighbours: ``F_rep,i = Σ_k η(d_k) f(d_k) (p_i - p_k)/d_k`` over the unmasked rows
     ``k`` of its observation (``d_k = ||p_k - p_i||``).  Set the observation with :meth:`see`
     before the controller asks."""
@@ -198,7 +199,7 @@ def rollout(env: SwarmVectorEnv, policy: Callable[[Array], Array], seed: int | N
 
 def episode_run(env: SwarmVectorEnv, signals: dict[str, Array]) -> Run:
     """The recorded episode of ``env`` with ``signals`` ``{name: (B, T, ...)}`` as the
-    :class:`~uavswarm.mission.Run` of ``run_scenario``, sampled every ``time.record_every``
+    :class:`~uavswarm.sim.mission.Run` of ``run_scenario``, sampled every ``time.record_every``
     control periods like it (the minimum distance at every sample)."""
     cfg = env.cfg
     ep = env.episode()
@@ -222,7 +223,7 @@ def rollout_run(cfg_or_env: Any, policy: Callable[[Any], Any] = paper_policy,
                 seed: int | None = None, num_envs: int = 1) -> Run:
     """Roll ``policy(env)`` out on a recording vector environment of the scenario (or of the
     environment given, rebuilt with ``record=True``) and return the episode as the
-    :class:`~uavswarm.mission.Run` that ``run_scenario`` returns for seeds ``seed ..
+    :class:`~uavswarm.sim.mission.Run` that ``run_scenario`` returns for seeds ``seed ..
     seed + num_envs - 1`` (default seed: the scenario's): the policy's signals, and the plant's
     recorded extras (a unicycle's velocity) from the command at each sample, as ``uavswarm
     run`` records them.  ``summarize(rollout_run(cfg))`` is then the paper policy's

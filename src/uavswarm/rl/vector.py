@@ -1,10 +1,10 @@
 """Many swarms at once: the batched RL environment (NumPy arrays, batch first, no PettingZoo).
 
 :class:`SwarmVectorEnv` steps ``B`` swarms of ``N`` agents of one scenario on the plants, pair
-field and disturbances of :func:`uavswarm.mission.run_scenario`, one control period per step:
+field and disturbances of :func:`uavswarm.sim.mission.run_scenario`, one control period per step:
 the command is held while the plant takes ``time.n_sub`` RK4 substeps, and the sample-time
 events (gusts, the cruise -> cluster hand-off, position-sensor noise) happen in the same order as
-in :func:`uavswarm.engine.simulate`, each member drawing from its own seeded streams.  So a
+in :func:`uavswarm.sim.engine.simulate`, each member drawing from its own seeded streams.  So a
 policy that issues the commands of the scenario's controller reproduces ``uavswarm run``.
 
 Actions ``(B, N, n_u)``, clipped to the box :attr:`action_low` .. :attr:`action_high`:
@@ -17,7 +17,7 @@ Actions ``(B, N, n_u)``, clipped to the box :attr:`action_low` .. :attr:`action_
   ``mission.r_switch`` of ``p_O`` (the ``radius`` rule; the ``sliding`` rules need the
   controller's sliding variable, which is no part of the task).
 
-Observations: :mod:`uavswarm.rl.observations`.  Rewards: :mod:`uavswarm.rl.rewards`.
+Observations: :mod:`uavswarm.rl.observations`.  Rewards: :mod:`uavswarm.rewards`.
 An episode ends (``terminated``) on a collision (two UAVs closer than ``field.d_s``, unless
 ``rl.terminate_on_collision = false``) or a non-finite state, and is truncated after
 ``time.duration``.
@@ -40,8 +40,10 @@ from uavswarm.config import (
     load_scenario,
 )
 from uavswarm.control.cluster import heading_vector
-from uavswarm.engine import gust_edit
-from uavswarm.mission import (
+from uavswarm.rewards import Transition, total_reward
+from uavswarm.rl.observations import Layout, neighbour_rows, observe
+from uavswarm.sim.engine import gust_edit
+from uavswarm.sim.mission import (
     _gusts,
     disturbance_of,
     heading_handoff,
@@ -50,8 +52,6 @@ from uavswarm.mission import (
     plant_of,
     seed_streams,
 )
-from uavswarm.rl.observations import Layout, neighbour_rows, observe
-from uavswarm.rl.rewards import Transition, total_reward
 
 Array = np.ndarray
 
@@ -215,7 +215,7 @@ class SwarmVectorEnv:
     # ------------------------------------------------------------------ sample-time events
     def _sample(self, members: Array) -> None:
         """Gusts due, the stage hand-off, the minimum distance and the measured positions of
-        ``members`` at their current sample (the order of :func:`uavswarm.engine.simulate`)."""
+        ``members`` at their current sample (the order of :func:`uavswarm.sim.engine.simulate`)."""
         t = self.k * self.Tc
         if self.gusts:
             for m in members:

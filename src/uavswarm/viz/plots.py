@@ -1,4 +1,4 @@
-"""Plots of one run, from its trajectory Dataset (:func:`uavswarm.io.to_dataset`).
+"""Plots of one run, from its trajectory Dataset (:func:`uavswarm.io.trajectory.to_dataset`).
 
 All functions take a Dataset of one run (a batch is reduced to its first seed) and return a
 matplotlib Figure; :func:`save_run_plots` writes the standard set as PNG files atomically.

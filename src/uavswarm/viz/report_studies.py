@@ -50,7 +50,7 @@ def sweep_page(out: Path) -> Page:
     """The report page of a sweep output directory."""
     import plotly.graph_objects as go
 
-    from uavswarm.sweep import read_manifest, sweep_status, sweep_table
+    from uavswarm.sweep.store import read_manifest, sweep_status, sweep_table
 
     man = read_manifest(out)
     axes: list[str] = man["axes"]
@@ -122,7 +122,7 @@ def compare_page(out: Path) -> Page:
     import pandas as pd
     import plotly.graph_objects as go
 
-    from uavswarm.compare import METHODS, METRICS
+    from uavswarm.studies.compare import METHODS, METRICS
 
     meta = json.loads((out / "compare.json").read_text())
     table = pd.read_csv(out / "comparison.csv")

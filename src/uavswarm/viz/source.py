@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from uavswarm.io import open_trajectory
+from uavswarm.io.trajectory import open_trajectory
 
 Array = np.ndarray
 

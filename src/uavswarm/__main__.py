@@ -1,0 +1,5 @@
+"""``python -m uavswarm``: the ``uavswarm`` command."""
+
+from uavswarm.cli import main
+
+main()
