@@ -35,12 +35,12 @@ def _engine_run(cfg: Any, x0: np.ndarray) -> Any:
     ``run_scenario`` does after drawing the seeded starts), for timing against the JAX peer,
     which starts from the same arrays."""
     from uavswarm.sim.engine import Disturbance, simulate
-    from uavswarm.sim.mission import pair_field_of, plant_of, stage_of
+    from uavswarm.sim.mission import controller_of, pair_field_of, plant_of, stage_of
 
     entry = stage_of(cfg)
     plant = plant_of(cfg, entry)
     field = pair_field_of(cfg).fixed_for(x0[..., :2])
-    ctrl = entry.controller(cfg, field)
+    ctrl = controller_of(cfg, entry, field)
     return simulate(plant, lambda cs, t, x: ctrl.step(cs, t, x[..., :2], x[..., 2]),
                     ctrl.init(x0[..., :2], x0[..., 2]), x0, Tc=cfg.time.Tc,
                     n_steps=cfg.n_steps, rngs=[], disturbance=Disturbance(),
@@ -52,14 +52,14 @@ def _float32_error(base: Any, x0: np.ndarray) -> dict[str, float]:
     """What ``precision = "float32"`` costs on the lane path: one control sample of the
     clustering stage from the seeded starts ``x0`` in float32 and in float64 (the same
     controller), and the difference of the commands and forces."""
-    from uavswarm.sim.mission import pair_field_of, stage_of
+    from uavswarm.sim.mission import controller_of, pair_field_of, stage_of
 
     out = {}
     sig = {}
     for prec in ("float64", "float32"):
         cfg = _cfg(base.time.duration, "auto", prec)
         field = pair_field_of(cfg).fixed_for(x0[..., :2])
-        ctrl = stage_of(cfg).controller(cfg, field)
+        ctrl = controller_of(cfg, stage_of(cfg), field)
         p, th = x0[..., :2], x0[..., 2]
         u, _, s = ctrl.step(ctrl.init(p, th), 0.0, p, th)
         sig[prec] = (u, s["force"], field.lane_table(p) is not None)

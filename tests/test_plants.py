@@ -52,7 +52,6 @@ class _Damped(DoubleIntegrator):
     c: float = 1.0
     name: str = "test_damped"
 
-    _compiled = None
 
     def rhs(self, x, u, d):
         return np.concatenate([x[..., self.dim:], u + d - self.c * x[..., self.dim:]], axis=-1)
@@ -81,6 +80,10 @@ def test_plant_errors_are_one_line_config_errors():
     cfg = load_scenario(preset="paper-cruise", overrides=['plant.name="unicycle"'])
     with pytest.raises(ConfigError, match=r"takes unicycle commands.*gives acceleration"):
         plant_of(cfg)
-    cfg = load_scenario(preset="paper-cruise", overrides=["plant.params.bogus=1"])
-    with pytest.raises(ConfigError, match=r"plant\.params"):
-        plant_of(cfg)
+    # a plant's params are checked against its model when the scenario is loaded
+    with pytest.raises(ConfigError, match=r"plant\.params\.bogus: not a parameter of plant "
+                       r"'double_integrator' \(allowed: none\)"):
+        load_scenario(preset="paper-cruise", overrides=["plant.params.bogus=1"])
+    with pytest.raises(ConfigError, match=r"plant\.params\.inner_rate = -1: .*greater than 0"):
+        load_scenario(preset="paper-cruise", overrides=['plant.name="quad"',
+                                                        "plant.params.inner_rate=-1"])

@@ -8,7 +8,7 @@ import pytest
 import xarray as xr
 
 from uavswarm.config import load_scenario
-from uavswarm.plants.vehicle import QuadPlant, rotorpy_available
+from uavswarm.plants.quadrotor import QuadPlant, rotorpy_available
 from uavswarm.sim.mission import run_scenario
 from uavswarm.sim.summary import summarize
 from uavswarm.vehicles import adapters
@@ -138,7 +138,7 @@ def test_quad_does_not_depend_on_the_rk4_step():
 
 def test_lagged_transition_is_exact():
     """The lagged plant's step equals the ODE solution (fine RK4) over one inner step."""
-    from uavswarm.plants.vehicle import lagged_transition
+    from uavswarm.plants.lagged import lagged_transition
 
     tau, c, dt = 0.18, 0.25, 0.01
     phi, gu, ge = lagged_transition(tau, c, dt)
@@ -158,7 +158,7 @@ def test_lagged_transition_is_exact():
 @pytest.mark.slow
 @pytest.mark.parametrize("name", vp.VEHICLES)
 def test_lagged_fit_is_the_stored_one(name):
-    from uavswarm.plants.lag_fit import LAGGED_FIT, fit_lagged
+    from uavswarm.plants.lagged import LAGGED_FIT, fit_lagged
 
     tau, c_d, rms = fit_lagged(name)
     np.testing.assert_allclose((tau, c_d), LAGGED_FIT[name], rtol=1e-3)
@@ -168,12 +168,14 @@ def test_lagged_fit_is_the_stored_one(name):
 def test_plant_input_errors():
     from uavswarm.config import ConfigError
 
-    with pytest.raises(ConfigError, match=r"plant\.params.*vehicle"):
-        run_scenario(load_scenario(preset="paper-mission", overrides=[
-            "plant.name=quad", "plant.params.vehicle='blimp'", "n_agents=2"]))
-    with pytest.raises(ConfigError, match=r"unknown parameter.*z_0"):
-        run_scenario(load_scenario(preset="paper-mission", overrides=[
-            "plant.name=lagged", "plant.params.z_0=3", "n_agents=2"]))
+    # checked at load, against the plant's parameter model (before any run or sweep)
+    with pytest.raises(ConfigError, match=r"plant\.params\.vehicle = 'blimp': unknown vehicle"):
+        load_scenario(preset="paper-mission", overrides=[
+            "plant.name=quad", "plant.params.vehicle='blimp'", "n_agents=2"])
+    with pytest.raises(ConfigError, match=r"plant\.params\.z_0: not a parameter of plant "
+                       r"'lagged' \(allowed: vehicle, z0,"):
+        load_scenario(preset="paper-mission", overrides=[
+            "plant.name=lagged", "plant.params.z_0=3", "n_agents=2"])
 
 
 def test_quad_plant_takes_the_stage_command():

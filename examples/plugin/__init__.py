@@ -72,7 +72,6 @@ class QuadraticDrag(DoubleIntegrator):
         if not self.drag >= 0:
             raise ValueError(f"drag = {self.drag} must be >= 0")
 
-    _compiled = None  # RK4 of this rhs in NumPy at every size (not the DI's compiled kernel)
 
     def rhs(self, x: Array, u: Array, d: Array) -> Array:
         return quadratic_drag_rhs(x, u, d, self.drag)

@@ -2,21 +2,28 @@
 
 A :class:`Stage` is one controller flying one plant: the plant it flies by default
 (``[plant] name = "auto"``), the command its controller gives (a plant must take it: see
-:class:`uavswarm.plants.Plant`), a controller factory ``controller(cfg, field)``, what the
+:class:`uavswarm.plants.Plant`), a controller factory ``controller(params, ctx, field)``
+(``params`` the stage's validated table, ``ctx`` a :class:`~uavswarm.control.base.StageContext`,
+``field`` the pair field; it returns a :class:`~uavswarm.control.base.Controller`), what the
 controller reads besides the positions (``"velocity"``: ``init(p0, v0)``, ``step(state, t, p,
 v)``; ``"heading"``: ``init(p0, θ0)``, ``step(state, t, p, θ)``), the signals it records
 (``{name: kind}``, kind ``"vector"`` ``(B, N, dim)``, ``"agent"`` ``(B, N)`` or ``"member"``
 ``(B,)``), whether its samples enter the cruise summary metrics, and the dimensions it supports.
 
+A stage's parameters are a pydantic model (``params``; :class:`uavswarm.params.Strict` forbids
+unknown keys) read from the scenario table named ``table`` (default: the stage's name): the
+built-ins read ``[cruise]``, ``[cluster]``, ``[apf]``, ``[baseline]``; a plug-in stage's table
+is validated at load and at sweep expansion like theirs, and ``--set <table>.<key>=...`` sets it.
+
 A :class:`Mission` is stages flown in sequence by every batch member on one hybrid plant, with
-a switch rule and a hand-off (the built-in ``mission``: ``cruise`` then ``cluster``, registered
-by :mod:`uavswarm.sim.mission`, where its switch rule and hand-off live).  The summary's stage masks
-and the recorded ``stage`` signal come from these entries, not from string compares.
+a switch rule ``switch(params, ctx)`` and a hand-off ``handoff(plant, x, members, ctx)`` (the
+built-in ``mission``: ``cruise`` then ``cluster``, table ``[mission]``).  The summary's stage
+masks and the recorded ``stage`` signal come from these entries, not from string compares.
 
 Register a stage::
 
     stages.register("mine", Stage("mine", plant="double_integrator", command="acceleration",
-                                  controller=lambda cfg, field: MyController(...),
+                                  controller=make_mine, params=MineParams,
                                   signals={"a_cmd": "vector"}))
 """
 
@@ -24,19 +31,23 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any, Literal
 
 import numpy as np
+from pydantic import BaseModel, Field
 
-from uavswarm.control.apf import ApfController
-from uavswarm.control.baselines import baselines
-from uavswarm.control.cluster import ClusterController
-from uavswarm.control.cruise import CruiseController
-from uavswarm.pairs import PairField
+from uavswarm.control.apf import ApfConfig, apf_controller
+from uavswarm.control.base import StageContext
+from uavswarm.control.baselines import BaselineConfig, baseline_controller
+from uavswarm.control.cluster import ClusterConfig, cluster_controller
+from uavswarm.control.cruise import CruiseConfig, cruise_controller
+from uavswarm.params import Strict
+from uavswarm.plants import Edit, Plant
 from uavswarm.registry import Registry
 
-if TYPE_CHECKING:
-    from uavswarm.config import Scenario
+Array = np.ndarray
+ControllerFactory = Callable[[Any, StageContext, Any], Any]
+"""``controller(params, ctx, field) -> Controller``."""
 
 
 @dataclass(frozen=True)
@@ -46,59 +57,44 @@ class Stage:
     name: str
     plant: str
     command: str
-    controller: Callable[[Scenario, PairField], Any]
+    controller: ControllerFactory
     reads: str = "velocity"
     signals: Mapping[str, str] = field(default_factory=dict)
     cruise_metrics: bool = False
     dims: tuple[int, ...] = (2, 3)
+    params: type[BaseModel] | None = None
+    table: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.params is not None and self.table is None:
+            object.__setattr__(self, "table", self.name)
+        if self.reads not in ("velocity", "heading"):
+            raise ValueError(f"stage {self.name!r}: reads = {self.reads!r}, allowed: "
+                             "velocity, heading")
 
 
 @dataclass(frozen=True)
 class Mission:
-    """Stages flown in sequence on one hybrid plant: ``switch(cfg)`` builds the rule
+    """Stages flown in sequence on one hybrid plant: ``switch(params, ctx)`` builds the rule
     ``(k, t, plant, x, state) -> (B,) bool`` (members leaving their stage now) and
-    ``handoff(plant, x, members, cfg)`` the :class:`~uavswarm.plants.Edit` applied to them."""
+    ``handoff(plant, x, members, ctx)`` the :class:`~uavswarm.plants.Edit` applied to them."""
 
     name: str
     stages: tuple[str, ...]
     plant: str
-    switch: Callable[..., Callable[..., np.ndarray]]
-    handoff: Callable[..., Any]
+    switch: Callable[[Any, StageContext], Callable[..., Array]]
+    handoff: Callable[[Plant, Array, Array, StageContext], Edit]
     command: str = "hybrid"
     dims: tuple[int, ...] = (2,)
+    params: type[BaseModel] | None = None
+    table: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.params is not None and self.table is None:
+            object.__setattr__(self, "table", self.name)
 
 
 stages: Registry[Stage | Mission] = Registry("stage")
-
-
-def cruise_controller(cfg: Scenario, field: PairField) -> CruiseController:
-    c = cfg.cruise
-    return CruiseController(field=field, p_o=np.asarray(cfg.field.p_o, float), k_a=cfg.field.k_a,
-                            c=c.c, law=c.law, law_params=c.law_kwargs(), a_max=c.a_max,
-                            v_cruise=c.v_cruise, omega_f=c.omega_f, zeta=c.zeta,
-                            a_ref_fraction=c.a_ref_fraction,
-                            variant=c.variant, Tc=cfg.time.Tc,
-                            governor_error_scale=c.governor_error_scale)
-
-
-def cluster_controller(cfg: Scenario, field: PairField) -> ClusterController:
-    c = cfg.cluster
-    return ClusterController(field=field, p_o=np.asarray(cfg.field.p_o, float),
-                             k_a=cfg.field.k_a, k=c.k, k_omega=c.k_omega, v_max=c.v_max,
-                             omega_max=c.omega_max, v_nonneg=c.v_nonneg, form=c.form,
-                             theta_rate=c.theta_rate, force_deadband=c.force_deadband,
-                             d_s=cfg.field.d_s, Tc=cfg.time.Tc, v_rate_max=c.v_rate_max)
-
-
-def apf_controller(cfg: Scenario, field: PairField) -> ApfController:
-    return ApfController(field, np.asarray(cfg.field.p_o, float), cfg.field.k_a,
-                         cfg.apf.damping, cfg.apf.a_max)
-
-
-def baseline_controller(cfg: Scenario, field: PairField) -> Any:
-    entry = baselines[cfg.baseline.name]
-    return entry.make(entry.params(**cfg.baseline.params), field,
-                      np.asarray(cfg.field.p_o, float), cfg.field.k_a)
 
 
 CRUISE_SIGNALS = {"s": "vector", "a_cmd": "vector", "u": "vector", "p_ref": "vector",
@@ -108,15 +104,94 @@ CLUSTER_SIGNALS = {"force": "vector", "alpha_r": "agent", "v_cmd": "agent",
 
 stages.register("cruise", Stage("cruise", "double_integrator", "acceleration",
                                 cruise_controller, signals=CRUISE_SIGNALS,
-                                cruise_metrics=True))
+                                cruise_metrics=True, params=CruiseConfig))
 stages.register("apf", Stage("apf", "double_integrator", "acceleration", apf_controller,
-                             signals={"a_cmd": "vector", "force": "vector"}))
+                             signals={"a_cmd": "vector", "force": "vector"}, params=ApfConfig))
 stages.register("baseline", Stage("baseline", "double_integrator", "acceleration",
-                                  baseline_controller, signals={"a_cmd": "vector"}))
+                                  baseline_controller, signals={"a_cmd": "vector"},
+                                  params=BaselineConfig))
 stages.register("cluster", Stage("cluster", "unicycle", "unicycle", cluster_controller,
-                                 reads="heading", signals=CLUSTER_SIGNALS, dims=(2,)))
+                                 reads="heading", signals=CLUSTER_SIGNALS, dims=(2,),
+                                 params=ClusterConfig))
+
+
+# ------------------------------------------------------------------------------ the mission
+class MissionConfig(Strict):
+    """Cruise -> cluster staging (scenario table ``[mission]``)."""
+
+    switch: Literal["radius", "sliding", "either"] = Field(
+        "radius", description="switch when all UAVs are within r_switch (radius), are in the "
+        "|s| < s_threshold band and at rest, speed < s_threshold (sliding), or either")
+    r_switch: float | None = Field(None, gt=0, description="switch radius [m] (default: d0)")
+    s_threshold: float = Field(0.05, gt=0, description="sliding switch threshold on |s| [m/s]")
+
+
+def switch_due(mode: str, p: Array, v: Array, s: Array, p_o: Array, r_switch: float,
+               s_threshold: float) -> Array:
+    """Per batch member (``p, v, s``: ``(B, N, 2)``): has the cruise ended under rule ``mode``?
+
+    * ``"radius"`` -- arrival: every UAV is within ``r_switch`` of ``p_O``,
+      ``max_i |p_i - p_O| ≤ r_switch``;
+    * ``"sliding"`` -- the sliding-mode cruise has come to rest at its equilibrium: every UAV
+      is inside the quasi-sliding band *and* stopped, ``max_{i,axis} |s_i| < s_threshold`` and
+      ``max_i |v_i| < s_threshold``.  ``|s|`` alone is small during the whole approach (the
+      UAVs slide along the moving reference), so on its own it does not say the cruise is over;
+    * ``"either"`` -- the first of the two.
+    """
+    in_radius = np.all(np.linalg.norm(p - p_o, axis=-1) <= r_switch, axis=-1)
+    in_band = np.all(np.abs(s) < s_threshold, axis=(-1, -2))
+    at_rest = np.all(np.linalg.norm(v, axis=-1) < s_threshold, axis=-1)
+    sliding = in_band & at_rest
+    rules = {"radius": in_radius, "sliding": sliding, "either": in_radius | sliding}
+    return rules[mode]
+
+
+def mission_switch(prm: MissionConfig, ctx: StageContext) -> Callable[..., Array]:
+    """The cruise -> cluster switch rule of ``[mission]`` (:func:`switch_due` on the state and
+    the previous sample's sliding variable ``s``; never at the first sample; ``r_switch``
+    defaults to ``d_0``)."""
+    r_sw = prm.r_switch if prm.r_switch is not None else ctx.d0
+    p_o, s_th, mode = ctx.p_o, prm.s_threshold, prm.switch
+
+    def rule(k: int, t: float, plant: Plant, x: Array, cs: dict) -> Array:
+        last_s = cs["last"].get("cruise", {}).get("s")
+        if last_s is None or k == 0:
+            return np.zeros(x.shape[0], dtype=bool)
+        return switch_due(mode, plant.positions(x), plant.velocities(x), last_s, p_o, r_sw,
+                          s_th)
+
+    return rule
+
+
+def heading_handoff(plant: Plant, x: Array, go: Array, ctx: StageContext) -> Edit:
+    """Hand-off ``(p, v) -> (p, θ = atan2(v_y, v_x))`` for the members ``go`` (towards ``p_O``
+    for a member at rest)."""
+    v = plant.velocities(x[go])
+    speed = np.linalg.norm(v, axis=-1)
+    rel = ctx.p_o - plant.positions(x[go])
+    theta = np.where(speed > 1e-9, np.arctan2(v[..., 1], v[..., 0]),
+                     np.arctan2(rel[..., 1], rel[..., 0]))
+    return Edit(heading=theta, members=go)
+
+
+stages.register("mission", Mission("mission", ("cruise", "cluster"), "mission_hybrid",
+                                   mission_switch, heading_handoff, params=MissionConfig))
 
 
 def stage_names(entry: Stage | Mission) -> tuple[str, ...]:
     """The stages an entry flies, in order."""
     return entry.stages if isinstance(entry, Mission) else (entry.name,)
+
+
+def stage_tables() -> dict[str, type[BaseModel]]:
+    """``{table: params model}`` of every registered stage and mission that declares one."""
+    out: dict[str, type[BaseModel]] = {}
+    for name, entry in stages.items():
+        if entry.params is None or entry.table is None:
+            continue
+        have = out.get(entry.table)
+        if have is not None and have is not entry.params:
+            raise ValueError(f"stage {name!r} reads table [{entry.table}] with another model "
+                             f"than a stage registered before it; give it its own table")
+        out[entry.table] = entry.params
+    return out

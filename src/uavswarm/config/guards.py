@@ -12,8 +12,6 @@ from __future__ import annotations
 import math
 import os
 import tomllib
-import types
-import typing
 from pathlib import Path
 from typing import Any
 
@@ -92,53 +90,6 @@ def check_depth(obj: Any, what: str, limit: int = MAX_DEPTH) -> None:
             stack.extend((v, d + 1) for v in o.values())
         elif isinstance(o, list | tuple):
             stack.extend((v, d + 1) for v in o)
-
-
-# ------------------------------------------------------------------------------ type punning
-def _leaf_types(ann: Any) -> set[type]:
-    """Scalar types an annotation accepts (through unions, lists, tuples, dicts, Literal)."""
-    origin = typing.get_origin(ann)
-    if origin is typing.Annotated:
-        return _leaf_types(typing.get_args(ann)[0])
-    if origin is typing.Literal:
-        return {type(a) for a in typing.get_args(ann)}
-    if origin in (typing.Union, types.UnionType, list, tuple, dict):
-        out: set[type] = set()
-        args = typing.get_args(ann)
-        for a in args[1:] if origin is dict else args:  # a dict's values, not its keys
-            if a is not Ellipsis:
-                out |= _leaf_types(a)
-        return out
-    return {ann} if isinstance(ann, type) else {object}
-
-
-def punning_error(value: Any, annotation: Any) -> str | None:
-    """Why ``value`` is the wrong kind for ``annotation`` although pydantic's lax mode would
-    coerce it: a boolean for a number, or a non-boolean for a boolean; else ``None``."""
-    leaves = _leaf_types(annotation)
-    if object in leaves or Any in leaves:
-        return None
-    stack = [value]
-    while stack:
-        v = stack.pop()
-        if isinstance(v, list | tuple):
-            stack.extend(v)
-            continue
-        if isinstance(v, dict):
-            stack.extend(v.values())
-            continue
-        numeric = bool(leaves & {int, float}) and not leaves & {bool, str}
-        if isinstance(v, bool) and numeric:
-            return "a boolean, not a number; give a number"
-        if isinstance(v, str) and numeric:
-            try:
-                float(v)
-            except ValueError:
-                return "not a valid number"
-            return "a number in quotes (text); give it without quotes"
-        if leaves == {bool} and not isinstance(v, bool):
-            return "not a boolean; give true or false"
-    return None
 
 
 def finite_error(value: Any) -> str | None:

@@ -32,9 +32,12 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from uavswarm.control.apf import ApfController
+from uavswarm.control.base import ControllerBase, StageContext
 from uavswarm.control.olfati_saber import OlfatiSaberController, pair_differences
+from uavswarm.errors import shorten
 from uavswarm.models import saturate_norm
 from uavswarm.pairs import PairField
+from uavswarm.params import Strict, resolve_params
 from uavswarm.registry import Registry
 from uavswarm.sensing import View
 
@@ -186,7 +189,7 @@ def clamp_speed(a: Array, v: Array, v_max: float, tau: float) -> Array:
 
 
 @dataclass(frozen=True)
-class BoidsController:
+class BoidsController(ControllerBase):
     """Reynolds (1987) boids with a goal term on double integrators:
     ``a = w_s sep + w_a ali + w_c coh + w_g goal - c_v v``, then the speed clamp
     (:func:`clamp_speed`) and ``||a|| ≤ a_max``."""
@@ -250,3 +253,26 @@ baselines.register("boids", Baseline(
     lambda prm, field, p_o, k_a: BoidsController(p_o=np.asarray(p_o, dtype=float),
                                                  **prm.model_dump()),
     "Reynolds (1987) boids: separation, alignment, cohesion and a goal term at p_O"))
+
+
+class BaselineConfig(Strict):
+    """A registered baseline controller on double integrators (stage ``baseline``, scenario
+    table ``[baseline]``)."""
+
+    name: str = Field("apf", description="baseline name (uavswarm.control.baselines)")
+    params: dict[str, Any] = Field(default_factory=dict, description="its parameters")
+
+    @model_validator(mode="after")
+    def _known(self) -> BaselineConfig:
+        if self.name not in baselines:
+            raise ValueError(f"unknown baseline {shorten(self.name)}; allowed: "
+                             f"{', '.join(baselines.names())}")
+        resolve_params(baselines[self.name].params, self.params, "params",
+                       f"baseline {self.name!r}")
+        return self
+
+
+def baseline_controller(prm: BaselineConfig, ctx: StageContext, field: PairField) -> Any:
+    """The ``baseline`` stage's controller: the registered baseline ``prm.name``."""
+    entry = baselines[prm.name]
+    return entry.make(entry.params(**prm.params), field, ctx.p_o, ctx.k_a)

@@ -16,15 +16,19 @@ Angle law, Eq. (55), reconstructed [R-med]: ``θ_r = atan2(F_y, F_x)``, ``α_r =
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
+from pydantic import Field
 
+from uavswarm.control.base import ControllerBase, StageContext
 from uavswarm.control.cruise import wrap
 from uavswarm.fields import attraction, khatib_weight, pair_geometry, pair_jacobian
 from uavswarm.models import clip_unicycle
 from uavswarm.pairs import PairField, Sample
+from uavswarm.params import Strict
 from uavswarm.sensing import with_sensed_field
 
 Array = np.ndarray
@@ -71,7 +75,7 @@ def net_force_rate(p: Array, pdot: Array, k_a: float, schedule) -> Array:
 
 
 @dataclass(frozen=True)
-class ClusterController:
+class ClusterController(ControllerBase):
     """Cluster-stage controller parameters (frozen)."""
 
     field: PairField
@@ -217,3 +221,32 @@ class ClusterController:
         signals = {"force": force, "alpha_r": np.where(inside, alpha_c, alpha), "v_cmd": v,
                    "omega_cmd": omega}
         return np.stack([v, omega], axis=-1), new, signals
+
+
+class ClusterConfig(Strict):
+    """Clustering stage (scenario table ``[cluster]``): velocity and angle laws on unicycles."""
+
+    k: float = Field(5.0, gt=0, description="velocity-law gain k [m/s per N/kg]")
+    k_omega: float = Field(2.0, gt=0, description="angle-law gain k_ω [1/s]")
+    v_max: float = Field(5.0, gt=0, description="speed limit |v| [m/s]")
+    omega_max: float = Field(math.pi / 2, gt=0, description="turn-rate limit |ω| [rad/s]")
+    v_nonneg: bool = Field(False, description="forbid reversing (fixed-wing): v >= 0")
+    form: Literal["P", "centroid", "G"] = Field("P", description="velocity-law form "
+                                                "(docs/theory.md)")
+    theta_rate: Literal["previous", "analytic"] = Field(
+        "previous", description="θ̇_r from the previous sample, or analytic")
+    force_deadband: float = Field(1e-3, ge=0, description="|F| below which ω = 0 [m/s²]")
+    v_rate_max: float = Field(math.inf, gt=0, allow_inf_nan=True,
+                              description="rate-limited hand-off (option, ours;"
+                              " inf = off): slew limit of the speed command, starting from the "
+                              "UAV's speed at the switch [m/s²]")
+
+
+def cluster_controller(prm: ClusterConfig, ctx: StageContext, field: PairField
+                       ) -> ClusterController:
+    """The ``cluster`` stage's controller from its table and the scenario's context."""
+    return ClusterController(field=field, p_o=ctx.p_o, k_a=ctx.k_a, k=prm.k,
+                             k_omega=prm.k_omega, v_max=prm.v_max, omega_max=prm.omega_max,
+                             v_nonneg=prm.v_nonneg, form=prm.form, theta_rate=prm.theta_rate,
+                             force_deadband=prm.force_deadband, d_s=ctx.d_s, Tc=ctx.Tc,
+                             v_rate_max=prm.v_rate_max)

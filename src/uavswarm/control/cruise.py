@@ -14,12 +14,16 @@ Step per control sample ``t_k`` (all arrays ``(B, N, dim)``):
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
+from pydantic import Field, model_validator
 
+from uavswarm.control.base import ControllerBase, StageContext
+from uavswarm.errors import shorten
 from uavswarm.models import saturate_norm
 from uavswarm.pairs import PairField
+from uavswarm.params import Strict, resolve_params
 from uavswarm.reaching import reaching_laws
 from uavswarm.sensing import with_sensed_field
 
@@ -92,7 +96,7 @@ def wrap(a: Array) -> Array:
 
 
 @dataclass(frozen=True)
-class CruiseController:
+class CruiseController(ControllerBase):
     """Cruise-stage controller parameters (frozen); state lives in the dict returned by
     :meth:`init`."""
 
@@ -161,3 +165,47 @@ class CruiseController:
             "heading_error": e_th,
         }
         return a_cmd, new, signals
+
+
+class CruiseConfig(Strict):
+    """Cruise stage (scenario table ``[cruise]``): equilibrium controller, governor,
+    desired-position SMC."""
+
+    c: float = Field(1.0, gt=0, description="sliding-surface slope c [1/s]")
+    law: str = Field("clrco", description="reaching law: " + ", ".join(reaching_laws.names()))
+    law_params: dict[str, float] = Field(
+        default_factory=dict, description="reaching-law parameters (defaults: the law's)")
+    a_max: float = Field(5.0, gt=0, description="acceleration limit |a_cmd| [m/s²]")
+    v_cruise: float = Field(10.0, gt=0, description="governor cruise speed [m/s]")
+    omega_f: float = Field(0.5, gt=0, description="governor natural frequency ω_f [rad/s]")
+    zeta: float = Field(1.0, gt=0, description="governor damping ratio ζ")
+    a_ref_fraction: float = Field(0.5, gt=0, le=1, description="governor acceleration limit "
+                                  "as a fraction of a_max")
+    governor_error_scale: float = Field(
+        0.0, ge=0, description="tracking-error governor (option, ours; 0 = off): reference "
+        "cruise speed v_cruise / (1 + |p - p_r| / scale) [m]")
+    variant: Literal["equilibrium", "C2"] = Field(
+        "equilibrium", description="equilibrium controller, or variant C2 (docs/theory.md)")
+
+    @model_validator(mode="after")
+    def _law(self) -> CruiseConfig:
+        if self.law not in reaching_laws:
+            raise ValueError(f"unknown reaching law {shorten(self.law)}; allowed: "
+                             f"{', '.join(reaching_laws.names())}")
+        resolve_params(reaching_laws[self.law].params, self.law_params, "law_params",
+                       f"law {self.law!r}")
+        return self
+
+    def law_kwargs(self) -> dict[str, float]:
+        """The reaching law's parameters, defaults filled in."""
+        return reaching_laws[self.law].params(**self.law_params).model_dump()
+
+
+def cruise_controller(prm: CruiseConfig, ctx: StageContext, field: PairField
+                      ) -> CruiseController:
+    """The ``cruise`` stage's controller from its table and the scenario's context."""
+    return CruiseController(field=field, p_o=ctx.p_o, k_a=ctx.k_a, c=prm.c, law=prm.law,
+                            law_params=prm.law_kwargs(), a_max=prm.a_max,
+                            v_cruise=prm.v_cruise, omega_f=prm.omega_f, zeta=prm.zeta,
+                            a_ref_fraction=prm.a_ref_fraction, variant=prm.variant, Tc=ctx.Tc,
+                            governor_error_scale=prm.governor_error_scale)

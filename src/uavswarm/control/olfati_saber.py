@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from uavswarm.control.base import ControllerBase
 from uavswarm.models import saturate_norm
 from uavswarm.sensing import View
 
@@ -204,7 +205,7 @@ def flocking_potential(p: Array, *, d: float = 7.0, r: float = 8.4, eps: float =
 
 
 @dataclass(frozen=True)
-class OlfatiSaberController:
+class OlfatiSaberController(ControllerBase):
     """Olfati-Saber (2006) flocking on double integrators, ``a_cmd = u^α (+ u^γ)``.
 
     ``gamma=False`` is Algorithm 1; ``gamma=True`` is Algorithm 2 with a static γ-agent at

@@ -28,7 +28,14 @@ from uavswarm.fields import PiecewiseAffine, khatib_weight
 from uavswarm.rl.observations import Layout
 from uavswarm.rl.vector import SwarmVectorEnv
 from uavswarm.sim.engine import SimResult
-from uavswarm.sim.mission import Run, _idle, _masked, schedule_of, stage_of
+from uavswarm.sim.mission import (
+    Run,
+    controller_of,
+    idle_signal,
+    masked,
+    schedule_of,
+    stage_of,
+)
 from uavswarm.stages import CLUSTER_SIGNALS, CRUISE_SIGNALS, stage_names, stages
 
 Array = np.ndarray
@@ -94,9 +101,9 @@ class PaperPolicy:
         self.p_o = np.asarray(cfg.field.p_o, float)
         self.Tc = cfg.time.Tc
         self.field = ObservedField(schedule_of(cfg))
-        self.cruise = (stages["cruise"].controller(cfg, self.field)
+        self.cruise = (controller_of(cfg, stages["cruise"], self.field)
                        if self.task in ("cruise", "mission") else None)
-        self.cluster = (stages["cluster"].controller(cfg, self.field)
+        self.cluster = (controller_of(cfg, stages["cluster"], self.field)
                         if self.task in ("cluster", "mission") else None)
         self.reset()
 
@@ -149,9 +156,9 @@ class PaperPolicy:
             u = (a, vw)[i]
             if np.any(active):  # as uavswarm run's mission: each stage on every member
                 u, cs[name], sg = ctrl.step(cs[name], t, p, reads)
-                sig.update({key: _masked(active, sg[key], kind) for key, kind in signals.items()})
+                sig.update({key: masked(active, sg[key], kind) for key, kind in signals.items()})
             else:
-                sig.update({key: _idle(kind, b, n, 2) for key, kind in signals.items()})
+                sig.update({key: idle_signal(kind, b, n, 2) for key, kind in signals.items()})
             out.append(u)
         sig["stage"] = stage.copy()
         self.signals = sig

@@ -44,14 +44,14 @@ from uavswarm.rewards import Transition, total_reward
 from uavswarm.rl.observations import Layout, neighbour_rows, observe
 from uavswarm.sim.engine import gust_edit
 from uavswarm.sim.mission import (
-    _gusts,
     disturbance_of,
-    heading_handoff,
+    gusts_of,
     initial_conditions,
     pair_field_of,
     plant_of,
     seed_streams,
 )
+from uavswarm.stages import heading_handoff
 
 Array = np.ndarray
 
@@ -140,10 +140,11 @@ class SwarmVectorEnv:
         self.autoreset = autoreset
         self.record = record
         self.p_o = np.asarray(cfg.field.p_o, float)
+        self.ctx = cfg.stage_context()
         self.field = pair_field_of(cfg)
         self.plant: Any = plant_of(cfg)
         self.disturbance = disturbance_of(cfg, self.plant)
-        self.gusts = sorted(_gusts(cfg), key=lambda g: g.t)
+        self.gusts = sorted(gusts_of(cfg), key=lambda g: g.t)
         stage = cfg.stage
         self.layout = Layout(cfg.dim, cfg.rl.k_neighbours, heading=stage != "cruise",
                              stage=stage == "mission")
@@ -271,7 +272,7 @@ class SwarmVectorEnv:
               & np.all(dist <= self.cfg.r_switch, axis=-1))
         if not np.any(go):
             return
-        self.x = self.plant.apply_edit(self.x, heading_handoff(self.plant, self.x, go, self.cfg))
+        self.x = self.plant.apply_edit(self.x, heading_handoff(self.plant, self.x, go, self.ctx))
         self.stage[go] = 1
         self.switch_time[go] = t[go]
 

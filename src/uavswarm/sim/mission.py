@@ -17,11 +17,12 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from uavswarm.config import ConfigError, Scenario
+from uavswarm.control.base import Controller, require_controller
 from uavswarm.faults import fault_events
 from uavswarm.fields import PiecewiseAffine, make_schedule
 from uavswarm.pairs import PairField
 from uavswarm.placement import placement_error
-from uavswarm.plants import Edit, Plant, make_plant
+from uavswarm.plants import Plant, plants
 from uavswarm.sensing import SensingModel, View
 from uavswarm.sim.engine import Disturbance, Gust, SimResult, StreamRecorder, simulate
 from uavswarm.stages import (
@@ -75,14 +76,9 @@ def sensing_of(cfg: Scenario) -> SensingModel | None:
     return None if model.is_ideal(cfg.field.d0) and not cfg.faults.any else model
 
 
-def seeing(ctrl: Any, view: View | None) -> Any:
+def seeing(ctrl: Controller, view: View | None) -> Controller:
     """``ctrl`` reading its neighbours from ``view`` (itself when ``view`` is ``None``)."""
-    if view is None:
-        return ctrl
-    if not hasattr(ctrl, "with_view"):
-        raise ConfigError(f"controller {type(ctrl).__name__} cannot read a limited view of its "
-                          "neighbours (no with_view); drop the [sensing] and [faults] tables")
-    return ctrl.with_view(view)
+    return ctrl if view is None else ctrl.with_view(view)
 
 
 def spaced_uniform(rng: np.random.Generator, n: int, center: Array, side: float,
@@ -138,7 +134,8 @@ def initial_conditions(cfg: Scenario, rng: np.random.Generator) -> dict[str, Arr
     return {"p": p, "v": v, "theta": theta}
 
 
-def _gusts(cfg: Scenario) -> tuple[Gust, ...]:
+def gusts_of(cfg: Scenario) -> tuple[Gust, ...]:
+    """The scenario's gusts as the engine's :class:`~uavswarm.sim.engine.Gust` events."""
     return tuple(Gust(g.t, None if g.dv is None else tuple(g.dv),
                       None if g.dp is None else tuple(g.dp),
                       None if g.agents is None else tuple(g.agents))
@@ -158,7 +155,7 @@ def disturbance_of(cfg: Scenario, plant: Plant) -> Disturbance:
     else:
         wind = acc + drift
         std = (dc.accel_noise_std,) * 2 + (dc.drift_noise_std,) * 2
-    return Disturbance(wind=tuple(wind), input_noise_std=std, gusts=_gusts(cfg),
+    return Disturbance(wind=tuple(wind), input_noise_std=std, gusts=gusts_of(cfg),
                        position_noise_std=dc.position_noise_std)
 
 
@@ -191,22 +188,36 @@ def plant_of(cfg: Scenario, entry: Stage | Mission | None = None) -> Plant:
     entry = stage_of(cfg) if entry is None else entry
     name = entry.plant if cfg.plant.name == "auto" else cfg.plant.name
     try:
-        plant = make_plant(name, cfg.dim, cfg.time.n_sub, cfg.plant.params)
+        entry_p = plants[name]
     except KeyError as e:
         raise ConfigError(f"plant.name: {e.args[0]}") from None
+    try:
+        params = entry_p.resolve(cfg.plant.params)
+    except ValueError as e:
+        raise ConfigError(str(e)) from None
+    try:
+        plant = entry_p(cfg.dim, cfg.time.n_sub, **params)
     except (TypeError, ValueError) as e:
         raise ConfigError(f"plant.params: plant {name!r} rejects them ({e})") from None
     want = entry.command
-    if plant.command != want and hasattr(plant, "for_command"):
-        try:  # a plant that takes several kinds of command (the quadrotor plants)
-            plant = plant.for_command(want)
-        except ValueError as e:
-            raise ConfigError(f"plant.name = {name!r}: {e}") from None
+    try:  # a plant that takes several kinds of command switches (the quadrotor plants)
+        plant = plant.for_command(want)
+    except ValueError as e:
+        raise ConfigError(f"plant.name = {name!r}: {e}; stage {cfg.stage!r} gives {want} "
+                          "commands, pick a plant that takes them") from None
     if plant.command != want:
         raise ConfigError(f"plant.name = {name!r} takes {plant.command} commands, but stage "
                           f"{cfg.stage!r} gives {entry.command} commands; pick a plant that "
                           "takes them")
     return plant
+
+
+def controller_of(cfg: Scenario, stage: Stage, field: PairField) -> Controller:
+    """The controller of ``stage`` from its validated table, the scenario's
+    :class:`~uavswarm.control.base.StageContext` and the pair field; checked against the
+    :class:`~uavswarm.control.base.Controller` contract."""
+    ctrl = stage.controller(cfg.stage_params(stage), cfg.stage_context(), field)
+    return require_controller(ctrl, stage.name)
 
 
 def run_scenario(cfg: Scenario, seeds: list[int] | None = None, plant: Plant | None = None,
@@ -239,9 +250,6 @@ def run_scenario(cfg: Scenario, seeds: list[int] | None = None, plant: Plant | N
     extra = [sensing_streams(s) for s in seeds] if sensing is not None else []
     faults = (fault_events(cfg.faults, b, cfg.n_agents, [f for _, f in extra])
               if cfg.faults.any else None)
-    if faults is not None and not hasattr(plant, "actuate"):
-        raise ConfigError(f"faults: plant {plant.name!r} has no actuate(u, gain, limit), so it "
-                          "cannot take faults; drop the [faults] table or add the method")
     common = dict(Tc=cfg.time.Tc, n_steps=cfg.n_steps, rngs=rngs, sensing=sensing,
                   sensing_rngs=[s for s, _ in extra], faults=faults,
                   disturbance=disturbance, min_distance=field.min_distance,
@@ -252,103 +260,54 @@ def run_scenario(cfg: Scenario, seeds: list[int] | None = None, plant: Plant | N
     if isinstance(entry, Mission):
         res = _run_mission(cfg, entry, plant, field, x0_parts, x0, common, switch_time)
     else:
-        ctrl = entry.controller(cfg, field)
-        read = _reader(plant, entry)
+        ctrl = controller_of(cfg, entry, field)
+        read = reader_of(plant, entry)
 
         def step(cs: dict, t: float, x: Array, view: View | None = None
                  ) -> tuple[Any, dict, dict]:
             return seeing(ctrl, view).step(cs, t, plant.positions(x), read(x))
 
-        res = simulate(plant, step, _init(ctrl, entry, x0_parts), x0, **common)
+        res = simulate(plant, step, initial_state(ctrl, entry, x0_parts), x0, **common)
     return Run(cfg, seeds, res, stage_names(entry), switch_time, plant, field.backend)
 
 
-def _reader(plant: Plant, stage: Stage) -> Any:
+def reader_of(plant: Plant, stage: Stage) -> Any:
     """What the stage's controller reads besides the positions: velocities or headings."""
     return plant.velocities if stage.reads == "velocity" else plant.headings
 
 
-def _init(ctrl: Any, stage: Stage, x0: dict[str, Array]) -> Any:
+def initial_state(ctrl: Controller, stage: Stage, x0: dict[str, Array]) -> dict[str, Array]:
+    """The controller's first state from the initial positions and what the stage reads."""
     return ctrl.init(x0["p"], x0["v"] if stage.reads == "velocity" else x0["theta"])
 
 
 _KIND_AXES = {"member": 0, "agent": 1, "vector": 2}
 
 
-def _masked(active: Array, value: Array, kind: str) -> Array:
+def masked(active: Array, value: Array, kind: str) -> Array:
     """``value`` on the members ``active (B,)``, NaN on the others."""
     return np.where(active.reshape(active.shape + (1,) * _KIND_AXES[kind]), value, np.nan)
 
 
-def _idle(kind: str, b: int, n: int, dim: int) -> Array:
+def idle_signal(kind: str, b: int, n: int, dim: int) -> Array:
+    """A recorded signal of kind ``kind`` of a stage no member flies: all NaN."""
     return np.full((b, n, dim)[: 1 + _KIND_AXES[kind]], np.nan)
 
 
 # ------------------------------------------------------------------------------ the mission
-def switch_due(mode: str, p: Array, v: Array, s: Array, p_o: Array, r_switch: float,
-               s_threshold: float) -> Array:
-    """Per batch member (``p, v, s``: ``(B, N, 2)``): has the cruise ended under rule ``mode``?
-
-    * ``"radius"`` -- arrival: every UAV is within ``r_switch`` of ``p_O``,
-      ``max_i |p_i - p_O| ≤ r_switch``;
-    * ``"sliding"`` -- the sliding-mode cruise has come to rest at its equilibrium: every UAV
-      is inside the quasi-sliding band *and* stopped, ``max_{i,axis} |s_i| < s_threshold`` and
-      ``max_i |v_i| < s_threshold``.  ``|s|`` alone is small during the whole approach (the
-      UAVs slide along the moving reference), so on its own it does not say the cruise is over;
-    * ``"either"`` -- the first of the two.
-    """
-    in_radius = np.all(np.linalg.norm(p - p_o, axis=-1) <= r_switch, axis=-1)
-    in_band = np.all(np.abs(s) < s_threshold, axis=(-1, -2))
-    at_rest = np.all(np.linalg.norm(v, axis=-1) < s_threshold, axis=-1)
-    sliding = in_band & at_rest
-    rules = {"radius": in_radius, "sliding": sliding, "either": in_radius | sliding}
-    return rules[mode]
-
-
-def mission_switch(cfg: Scenario) -> Any:
-    """The cruise -> cluster switch rule of ``cfg.mission`` (:func:`switch_due` on the state and
-    the previous sample's sliding variable ``s``; never at the first sample)."""
-    p_o = np.asarray(cfg.field.p_o, float)
-    r_sw, s_th, mode = cfg.r_switch, cfg.mission.s_threshold, cfg.mission.switch
-
-    def rule(k: int, t: float, plant: Plant, x: Array, cs: dict) -> Array:
-        last_s = cs["last"].get("cruise", {}).get("s")
-        if last_s is None or k == 0:
-            return np.zeros(x.shape[0], dtype=bool)
-        return switch_due(mode, plant.positions(x), plant.velocities(x), last_s, p_o, r_sw,
-                          s_th)
-
-    return rule
-
-
-def heading_handoff(plant: Plant, x: Array, go: Array, cfg: Scenario) -> Edit:
-    """Hand-off ``(p, v) -> (p, θ = atan2(v_y, v_x))`` for the members ``go`` (towards ``p_O``
-    for a member at rest)."""
-    p_o = np.asarray(cfg.field.p_o, float)
-    v = plant.velocities(x[go])
-    speed = np.linalg.norm(v, axis=-1)
-    rel = p_o - plant.positions(x[go])
-    theta = np.where(speed > 1e-9, np.arctan2(v[..., 1], v[..., 0]),
-                     np.arctan2(rel[..., 1], rel[..., 0]))
-    return Edit(heading=theta, members=go)
-
-
-stages.register("mission", Mission("mission", ("cruise", "cluster"), "mission_hybrid",
-                                   mission_switch, heading_handoff))
-
-
 def _run_mission(cfg: Scenario, mission: Mission, plant: Plant, field: PairField,
                  x0_parts: dict[str, Array], x0: Array, common: dict, switch_time: Array
                  ) -> SimResult:
     """Every member flies ``mission.stages`` in order on the hybrid plant; the plant's command
     is each stage's command (idle zeros where no member flies it) and the stage index."""
     legs: list[Stage] = [stages[name] for name in mission.stages]  # type: ignore[misc]
-    ctrls = [leg.controller(cfg, field) for leg in legs]
-    reads = [_reader(plant, leg) for leg in legs]
-    rule = mission.switch(cfg)
+    ctrls = [controller_of(cfg, leg, field) for leg in legs]
+    reads = [reader_of(plant, leg) for leg in legs]
+    ctx = cfg.stage_context()
+    rule = mission.switch(cfg.stage_params(mission), ctx)
     b, n, _ = x0_parts["p"].shape
     last = len(legs) - 1
-    idle = [{key: _idle(kind, b, n, plant.dim) for key, kind in leg.signals.items()}
+    idle = [{key: idle_signal(kind, b, n, plant.dim) for key, kind in leg.signals.items()}
             for leg in legs]  # the signals of a stage no member flies (the recorder copies)
     idle_u = [np.zeros((b, n, plant.dim if leg.command == "acceleration" else 2)) for leg in legs]
 
@@ -359,14 +318,14 @@ def _run_mission(cfg: Scenario, mission: Mission, plant: Plant, field: PairField
         go = rule(k, t, plant, x, cs) & (stage < last)
         if not np.any(go):
             return x, cs
-        x = plant.apply_edit(x, mission.handoff(plant, x, go, cfg))
+        x = plant.apply_edit(x, mission.handoff(plant, x, go, ctx))
         new_stage = stage + go
         switch_time[go] = t
         cs = {**cs, "stage": new_stage}
         for i, (leg, ctrl) in enumerate(zip(legs, ctrls, strict=True)):
             entering = go & (new_stage == i)
-            if np.any(entering) and hasattr(ctrl, "reset"):
-                if getattr(ctrl, "wants_speed", False):  # starts from the UAVs' speeds
+            if np.any(entering):
+                if ctrl.wants_speed:  # starts from the UAVs' speeds
                     speed = np.linalg.norm(plant.velocities(x[entering]), axis=-1)
                     cs[leg.name] = ctrl.reset(cs[leg.name], entering, speed)
                 else:
@@ -385,7 +344,7 @@ def _run_mission(cfg: Scenario, mission: Mission, plant: Plant, field: PairField
                 u, cs[leg.name], sg = seeing(ctrl, view).step(cs[leg.name], t, p, read(x))
                 cs["last"][leg.name] = sg
                 for key, kind in leg.signals.items():
-                    sig[key] = _masked(active, sg[key], kind)
+                    sig[key] = masked(active, sg[key], kind)
             else:
                 u = idle_u[i]
                 sig.update(idle[i])
@@ -394,7 +353,8 @@ def _run_mission(cfg: Scenario, mission: Mission, plant: Plant, field: PairField
         return (*cmds, stage.copy()), cs, sig
 
     cs0 = {"stage": np.zeros(b, dtype=int), "last": {},
-           **{leg.name: _init(ctrl, leg, x0_parts) for leg, ctrl in zip(legs, ctrls, strict=True)}}
+           **{leg.name: initial_state(ctrl, leg, x0_parts)
+              for leg, ctrl in zip(legs, ctrls, strict=True)}}
     return simulate(plant, step, cs0, x0, pre_sample=pre_sample, **common)
 
 

@@ -249,7 +249,7 @@ def registered_metrics(ctx: Context) -> dict[str, Array]:
 
 @register_summary
 def vehicle_realism(ctx: Context) -> dict[str, Array]:
-    """A quadrotor plant's extras (:mod:`uavswarm.plants.vehicle`): 3-D collisions at the
+    """A quadrotor plant's extras (:mod:`uavswarm.plants.quadrotor`): 3-D collisions at the
     inner rate against twice the vehicle radius (a recorded sample counts when some UAV's
     smallest neighbour distance over the period before it fell below ``2 · plant.radius``),
     the fraction of inner steps with a saturated actuator, the largest tilt and altitude error."""

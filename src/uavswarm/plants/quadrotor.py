@@ -1,4 +1,5 @@
-"""The ``quad``, ``rotorpy`` and ``lagged`` plants: swarm commands flown by a vehicle model.
+"""The ``quad`` and ``rotorpy`` plants (and the base of ``lagged``): swarm commands flown by a
+vehicle model.
 
 Each plant takes the same commands as the idealised plant of its stage (``a`` for the cruise,
 ``(v, ω)`` for the cluster stage, ``(a, (v, ω), stage)`` for the mission), turns them into flat
@@ -22,21 +23,21 @@ import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from functools import lru_cache
 from typing import Any, ClassVar
 
 import numpy as np
+from pydantic import Field, field_validator
 
-from uavswarm.plants import PlantBase
+from uavswarm.params import Strict
+from uavswarm.plants.base import COMMANDS, PlantBase, plants
 from uavswarm.vehicles import adapters
-from uavswarm.vehicles.params import KD_POS, KP_POS, G, Vehicle, pack, vehicle
+from uavswarm.vehicles.params import VEHICLES, Vehicle, pack, vehicle
 
 Array = np.ndarray
 
 HEAD = 5  # [x, y, v_x, v_y, θ]
 NO_NEIGHBOUR = 1e300
 """``d_nn`` of a UAV without neighbours (the state must stay finite for the engine's check)."""
-COMMANDS = ("hybrid", "acceleration", "unicycle")
 
 
 def split_command(command: str, u: Any, shape: tuple[int, int]) -> tuple[Array, Array, Array]:
@@ -315,100 +316,50 @@ class RotorpyPlant(RigidBodyPlant):
         return out, sat
 
 
-@dataclass(frozen=True)
-class LaggedPlant(VehiclePlant):
-    """Cheap proxy (2-D, altitude held): the SE(3) controller's outer loop, a first-order lag
-    standing in for attitude and motors, linear drag:
-    ``a_des = sat_{a_lim}(ẍ_r - K_p (p - x_r) - K_d (v - ẋ_r))``,
-    ``ȧ = (a_des - a) / τ``, ``v̇ = a - c_d (v - w_wind) + a_ext``, ``ṗ = v``;
-    ``a_lim`` is the vehicle's full-thrust horizontal acceleration and ``(τ, c_d)`` the fit to
-    the ``quad`` plant (:mod:`uavswarm.plants.lag_fit`).  Linear between inner steps, so
-    each inner step is exact (:func:`lagged_transition`)."""
+class VehicleParams(Strict):
+    """``[plant] params`` every vehicle plant takes (``quad``, ``rotorpy``, ``lagged``)."""
 
-    name: str = "lagged"
-    tau: float | None = None
-    drag: float | None = None
-    n_x: ClassVar[int] = HEAD + 2 + 2
-    extras: ClassVar[Mapping[str, str]] = {"tilt": "rad", "motor_saturated": "1",
-                                           "nn_distance_3d": "m"}
+    vehicle: str = Field("crazyflie", description="airframe: " + ", ".join(VEHICLES))
+    z0: float = Field(10.0, description="flight altitude [m]")
+    inner_rate: float = Field(100.0, gt=0, description="inner-loop rate [Hz]")
+    n_rk4: int = Field(2, ge=1, description="RK4 steps per inner step")
+    radius: float | None = Field(None, gt=0, description="collision radius [m] (default: "
+                                 "the vehicle's)")
+    heading_speed_min: float = Field(0.2, ge=0, description="speed [m/s] below which the "
+                                     "heading follows the command, not the velocity")
+    drag_feedforward: bool = Field(False, description="add the hover drag to the reference")
 
-    def params(self) -> tuple[float, float]:
-        from uavswarm.plants.lag_fit import LAGGED_FIT
-
-        tau_f, c_f = LAGGED_FIT[self.vehicle]
-        return (self.tau if self.tau is not None else tau_f,
-                self.drag if self.drag is not None else c_f)
-
-    def init_state(self, p0: Array, v0: Array, theta0: Array) -> Array:
-        b, n, _ = p0.shape
-        x = np.zeros((b, n, self.n_x))
-        x[..., :2], x[..., 2:4], x[..., 4] = p0, v0, theta0
-        x[..., -1] = NO_NEIGHBOUR
-        return x
-
-    def body_of(self, x: Array) -> Array:
-        return x[..., :7].copy()
-
-    def state_of(self, body: Array, x: Array) -> Array:
-        out = x.copy()
-        out[..., :4], out[..., 5:7] = body[..., :4], body[..., 5:7]
-        return out
-
-    def positions3(self, body: Array) -> Array:
-        return np.concatenate([body[..., :2], np.full((*body.shape[:-1], 1), self.z0)],
-                              axis=-1)
-
-    def inner(self, body: Array, ref: Array, wind: Array, acc: Array, dt: float
-              ) -> tuple[Array, Array]:
-        tau, c_d = self.params()
-        kp, kd = np.asarray(KP_POS[:2]), np.asarray(KD_POS[:2])
-        a_des = ref[..., 6:8] - kp * (body[..., :2] - ref[..., 0:2]) - kd * (
-            body[..., 2:4] - ref[..., 3:5])
-        a_lim = self.veh.max_horizontal_accel
-        mag = np.linalg.norm(a_des, axis=-1)
-        sat = mag > a_lim
-        a_des = a_des * np.minimum(1.0, a_lim / np.maximum(mag, 1e-300))[..., None]
-        phi, g_u, g_e = lagged_transition(tau, c_d, dt)
-        y = np.stack([body[..., :2], body[..., 2:4], body[..., 5:7]], axis=-1)  # (B,N,2,3)
-        e = c_d * wind + acc
-        y = y @ phi.T + a_des[..., None] * g_u + e[..., None] * g_e
-        out = body.copy()
-        out[..., :2], out[..., 2:4], out[..., 5:7] = y[..., 0], y[..., 1], y[..., 2]
-        return out, sat
-
-    def record_extras(self, x: Array, u: Any = None) -> dict[str, Array]:
-        """Tilt that holds altitude at the lagged acceleration, ``atan(|a|/g)``; fraction of the
-        period's inner steps with ``a_des`` clipped; smallest neighbour distance over it."""
-        return {"tilt": np.arctan(np.linalg.norm(x[..., 5:7], axis=-1) / G),
-                "motor_saturated": x[..., -2], "nn_distance_3d": x[..., -1]}
+    @field_validator("vehicle")
+    @classmethod
+    def _known_vehicle(cls, v: str) -> str:
+        if v not in VEHICLES:
+            raise ValueError(f"unknown vehicle; allowed: {', '.join(VEHICLES)}")
+        return v
 
 
-@lru_cache(maxsize=64)
-def lagged_transition(tau: float, c_d: float, dt: float) -> tuple[Array, Array, Array]:
-    """Exact zero-order-hold discretisation over ``dt`` of one axis of the lagged plant,
-    ``y = [p, v, a]``, ``ẏ = A y + b_u a_des + b_e e`` (``e = c_d w_wind + a_ext``):
-    ``y⁺ = Φ y + γ_u a_des + γ_e e`` from the exponential of the augmented matrix."""
-    from scipy.linalg import expm
+class QuadParams(VehicleParams):
+    """``[plant] params`` of ``quad``."""
 
-    m = np.zeros((5, 5))
-    m[0, 1] = 1.0
-    m[1, 1], m[1, 2], m[1, 4] = -c_d, 1.0, 1.0
-    m[2, 2], m[2, 3] = -1.0 / tau, 1.0 / tau
-    e = expm(m * dt)
-    return e[:3, :3], e[:3, 3], e[:3, 4]
+    aero: bool = Field(True, description="rotor drag and induced-velocity terms")
 
 
-PLANT_CLASSES: dict[str, type[VehiclePlant]] = {"quad": QuadPlant, "rotorpy": RotorpyPlant,
-                                                "lagged": LaggedPlant}
+class RotorpyParams(VehicleParams):
+    """``[plant] params`` of ``rotorpy``."""
+
+    rtol: float | None = Field(None, gt=0, description="solve_ivp rtol (rotorpy's default)")
+    atol: float | None = Field(None, gt=0, description="solve_ivp atol (rotorpy's default)")
 
 
-def make_vehicle_plant(name: str, dim: int = 2, n_sub: int = 4, **params: Any) -> VehiclePlant:
-    """Factory of the registry entries ``quad``, ``rotorpy``, ``lagged`` (``n_sub`` is not used:
-    these plants step at ``inner_rate``); ``params`` are the dataclass fields."""
-    cls = PLANT_CLASSES[name]
-    known = {f.name for f in dataclasses.fields(cls) if f.init and f.name not in ("name",)}
-    bad = sorted(set(params) - known)
-    if bad:
-        raise ValueError(f"unknown parameter(s) {', '.join(bad)}; allowed: "
-                         f"{', '.join(sorted(known - {'dim', 'command'}))}")
-    return cls(dim=dim, **params)
+def vehicle_factory(cls: type[VehiclePlant]) -> Any:
+    """The registry factory of a vehicle plant class: ``make(dim, n_sub, **params)`` (``n_sub``
+    is not used: these plants step at ``inner_rate``)."""
+
+    def make(dim: int = 2, n_sub: int = 4, **params: Any) -> VehiclePlant:
+        return cls(dim=dim, **params)
+
+    make.__doc__ = f"The {cls.name!r} plant (:class:`{cls.__qualname__}`)."
+    return make
+
+
+plants.register("quad", vehicle_factory(QuadPlant), params=QuadParams)
+plants.register("rotorpy", vehicle_factory(RotorpyPlant), params=RotorpyParams)
