@@ -18,6 +18,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import cast
 
 import matplotlib
 
@@ -25,8 +26,14 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.animation import FFMpegWriter
+from matplotlib.artist import Artist
+from matplotlib.axes import Axes
 from matplotlib.collections import EllipseCollection, LineCollection
 from matplotlib.colors import LogNorm
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Circle
+from matplotlib.text import Text
 
 from uavswarm import metrics
 from uavswarm.viz.outfile import MARKER, add_gif_comment
@@ -101,45 +108,30 @@ def _trails(p_tr: Array, t_tr: Array, t_k: float, p_k: Array, trail: float) -> A
     return np.transpose(pts, (1, 0, 2))
 
 
-def animate(view: RunView, out: Path, *, fps: int = 20, n_frames: int = 300,
-            trail: float = 5.0, dpi: int = 100, gif: bool = False,
-            progress: Callable[[int, int], None] | None = None) -> AnimationInfo:
-    """Render ``view`` to ``out`` (MP4, or GIF when ``gif``); ``n_frames`` frames at most,
-    evenly spaced over the simulated time, played at ``fps``."""
-    ffmpeg_path()
-    cfg = view.cfg
+Window = tuple[float, float, float, float]
+"""The view window of a frame, ``(x0, x1, y0, y1)``."""
+FrameDraw = Callable[[int, int, Array, Window, float], None]
+"""Updates the swarm's artists for frame ``f`` at recorded sample ``k`` with positions ``p``,
+the window and its half-width ``h``."""
+
+
+@dataclass
+class _Stage:
+    """The figure's artists that every frame updates, whatever draws the swarm."""
+
+    fig: Figure
+    ax: Axes
+    ring: Circle
+    stamp: Text
+    cursors: list[Line2D]
+    handles: list[Artist]
+
+
+def _insets(ax_c: Axes, ax_d: Axes, view: RunView, t_f: Array, c_bar: Array,
+            d_s: float) -> list[Line2D]:
+    """The ``C̄(t)`` and minimum-distance insets with the stage switch; their time cursors."""
     t = view.t
-    idx = frame_samples(t, n_frames)
-    total = 2 * idx.size
-    done = 0
-
-    def tick() -> None:
-        nonlocal done
-        done += 1
-        if progress is not None:
-            progress(done, total)
-
-    density = view.n > MAX_MARKERS
-    cen, half, c_bar = _first_pass(view, idx)
-    done = idx.size
-    if progress is not None:
-        progress(done, total)
-    stage = view.stage_index()
-    stages = view.stage_names()
-    d_s, d0 = float(cfg["field"]["d_s"]), float(cfg["field"]["d0"])
-    target = view.p_o[:2]
     min_d = np.asarray(view.ds["min_distance"].values, dtype=float)
-
-    fig = plt.figure(figsize=(10, 6), dpi=dpi)
-    ax = fig.add_axes((0.07, 0.08, 0.516, 0.86))
-    ax_c = fig.add_axes((0.69, 0.58, 0.29, 0.34))
-    ax_d = fig.add_axes((0.69, 0.10, 0.29, 0.34))
-    proj = " (x-y projection of a 3-D run)" if view.dim == 3 else ""
-    ax.set_xlabel("x [m]" + proj)
-    ax.set_ylabel("y [m]")
-    what = f"density of {view.n} UAVs" if density else f"N = {view.n}"
-    ax.set_title(f"{cfg['name']}: {what}, {view.seed_label}", fontsize=10)
-    t_f = t[idx]
     ax_c.plot(t_f, c_bar, color="tab:purple", lw=1.2)
     if np.nanmax(c_bar) > 10 * np.nanmin(c_bar):
         ax_c.set_yscale("log")
@@ -157,84 +149,154 @@ def animate(view: RunView, out: Path, *, fps: int = 20, n_frames: int = 300,
         a.tick_params(labelsize=7)
         if ts is not None:
             a.axvline(ts, color="0.5", ls=":", lw=1)
-    cursors = [a.axvline(t_f[0], color="tab:red", lw=1.2) for a in (ax_c, ax_d)]
+    return [a.axvline(t_f[0], color="tab:red", lw=1.2) for a in (ax_c, ax_d)]
+
+
+def _stage(view: RunView, idx: Array, c_bar: Array, dpi: int, density: bool) -> _Stage:
+    """The figure: the swarm axes (target, ``d_0`` ring, time stamp) and the two insets."""
+    cfg = view.cfg
+    d_s, d0 = float(cfg["field"]["d_s"]), float(cfg["field"]["d0"])
+    target = view.p_o[:2]
+    fig = plt.figure(figsize=(10, 6), dpi=dpi)
+    ax = fig.add_axes((0.07, 0.08, 0.516, 0.86))
+    ax_c = fig.add_axes((0.69, 0.58, 0.29, 0.34))
+    ax_d = fig.add_axes((0.69, 0.10, 0.29, 0.34))
+    proj = " (x-y projection of a 3-D run)" if view.dim == 3 else ""
+    ax.set_xlabel("x [m]" + proj)
+    ax.set_ylabel("y [m]")
+    what = f"density of {view.n} UAVs" if density else f"N = {view.n}"
+    ax.set_title(f"{cfg['name']}: {what}, {view.seed_label}", fontsize=10)
+    cursors = _insets(ax_c, ax_d, view, view.t[idx], c_bar, d_s)
     (tgt,) = ax.plot(*target, "*", color="gold", mec="k", ms=14, zorder=5, label="target $p_O$")
     ring = plt.Circle(tuple(target), d0, fill=False, ls="--", color="0.45", lw=1,
                       label=f"$d_0$ = {d0:g} m")
     ax.add_patch(ring)
     stamp = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top", fontsize=10,
                     bbox={"fc": "white", "ec": "0.7", "alpha": 0.85})
-    handles = [tgt, ring]
+    return _Stage(fig, ax, ring, stamp, cursors, [tgt, ring])
 
-    if density:
-        image = ax.imshow(np.zeros((DENSITY_BINS, DENSITY_BINS)), origin="lower",
-                          cmap="magma_r", norm=LogNorm(vmin=1, vmax=10), interpolation="nearest",
-                          extent=(0, 1, 0, 1), zorder=1)
-        fig.colorbar(image, ax=ax, fraction=0.04, pad=0.01).set_label("UAVs per pixel",
-                                                                       fontsize=8)
-    else:
-        k_tr = _trail_samples(t, view.n)
-        t_tr = t[k_tr]
-        p_tr = np.asarray(view.ds["position"].isel(time=k_tr).values, dtype=float)
-        p0 = p_tr[0]
-        theta = view.headings(idx)
-        trails = LineCollection([], colors="0.55", linewidths=0.8, alpha=0.7, zorder=2)
-        ax.add_collection(trails)
-        discs = EllipseCollection(np.full(view.n, d_s), np.full(view.n, d_s), np.zeros(view.n),
-                                  units="xy", offsets=p0[:, :2],
-                                  offset_transform=ax.transData, facecolors="none",
-                                  edgecolors="crimson", linewidths=0.6, zorder=3)
-        ax.add_collection(discs)
-        dots = ax.scatter(p0[:, 0], p0[:, 1], s=18 if view.n <= 200 else 4,
-                          zorder=4, edgecolors="none")
-        arrows = None
-        if theta is not None:
-            arrows = ax.quiver(p0[:, 0], p0[:, 1], np.cos(theta[0]),
-                               np.sin(theta[0]), angles="xy", scale_units="width", scale=28,
-                               width=0.003, color="0.15", zorder=4)
-        for j, name in enumerate(stages):
-            handles.append(ax.scatter([], [], s=18, color=STAGE_COLOURS[j % 3],
-                                      label=f"UAV, {name} stage"))
-        handles.append(plt.Line2D([], [], color="crimson", marker="o", mfc="none", ls="none",
-                                  label=f"disc of diameter $d_s$ = {d_s:g} m"))
-    ax.legend(handles=handles, loc="lower right", fontsize=7, framealpha=0.85)
 
+def _density_layer(st: _Stage) -> FrameDraw:
+    """A log-scaled image of UAVs per pixel over the window (:data:`DENSITY_BINS` bins a side)."""
+    image = st.ax.imshow(np.zeros((DENSITY_BINS, DENSITY_BINS)), origin="lower",
+                         cmap="magma_r", norm=LogNorm(vmin=1, vmax=10), interpolation="nearest",
+                         extent=(0, 1, 0, 1), zorder=1)
+    st.fig.colorbar(image, ax=st.ax, fraction=0.04, pad=0.01).set_label("UAVs per pixel",
+                                                                         fontsize=8)
+    norm = cast(LogNorm, image.norm)
+
+    def draw(f: int, k: int, p: Array, w: Window, h: float) -> None:
+        x0, x1, y0, y1 = w
+        hist, _, _ = np.histogram2d(p[:, 0], p[:, 1], bins=DENSITY_BINS,
+                                    range=[[x0, x1], [y0, y1]])
+        image.set_data(np.ma.masked_equal(hist.T, 0))
+        image.set_extent(w)
+        norm.vmax = max(2.0, float(hist.max()))
+        image.changed()
+
+    return draw
+
+
+def _marker_layer(st: _Stage, view: RunView, idx: Array, trail: float) -> FrameDraw:
+    """UAV markers coloured by stage, heading arrows, ``d_s`` discs and trails of the last
+    ``trail`` seconds; their legend entries are appended to ``st.handles``."""
+    ax, t = st.ax, view.t
+    d_s = float(view.cfg["field"]["d_s"])
+    stage = view.stage_index()
+    k_tr = _trail_samples(t, view.n)
+    t_tr = t[k_tr]
+    p_tr = np.asarray(view.ds["position"].isel(time=k_tr).values, dtype=float)
+    p0 = p_tr[0]
+    theta = view.headings(idx)
+    trails = LineCollection([], colors="0.55", linewidths=0.8, alpha=0.7, zorder=2)
+    ax.add_collection(trails)
+    discs = EllipseCollection(np.full(view.n, d_s), np.full(view.n, d_s), np.zeros(view.n),
+                              units="xy", offsets=p0[:, :2],
+                              offset_transform=ax.transData, facecolors="none",
+                              edgecolors="crimson", linewidths=0.6, zorder=3)
+    ax.add_collection(discs)
+    dots = ax.scatter(p0[:, 0], p0[:, 1], s=18 if view.n <= 200 else 4,
+                      zorder=4, edgecolors="none")
+    arrows = None
+    if theta is not None:
+        arrows = ax.quiver(p0[:, 0], p0[:, 1], np.cos(theta[0]),
+                           np.sin(theta[0]), angles="xy", scale_units="width", scale=28,
+                           width=0.003, color="0.15", zorder=4)
+    for j, name in enumerate(view.stage_names()):
+        st.handles.append(ax.scatter([], [], s=18, color=STAGE_COLOURS[j % 3],
+                                     label=f"UAV, {name} stage"))
+    st.handles.append(plt.Line2D([], [], color="crimson", marker="o", mfc="none", ls="none",
+                                 label=f"disc of diameter $d_s$ = {d_s:g} m"))
+
+    def draw(f: int, k: int, p: Array, w: Window, h: float) -> None:
+        colour = STAGE_COLOURS[stage[k] % 3]
+        dots.set_offsets(p[:, :2])
+        dots.set_color(colour)
+        discs.set_offsets(p[:, :2])
+        discs.set_visible(h < 30 * d_s)
+        trails.set_segments(list(_trails(p_tr, t_tr, t[k], p, trail)) if trail > 0 else [])
+        if arrows is not None and theta is not None:
+            arrows.set_offsets(p[:, :2])
+            arrows.set_UVC(np.cos(theta[f]), np.sin(theta[f]))
+
+    return draw
+
+
+def _write_frames(st: _Stage, draw: FrameDraw, view: RunView, idx: Array, cen: Array,
+                  half: Array, writer: FFMpegWriter, out: Path, dpi: int,
+                  tick: Callable[[], None]) -> None:
+    """The second pass: move the window, redraw the swarm and the stamp, grab every frame."""
+    t = view.t
+    stage = view.stage_index()
+    stages = view.stage_names()
+    d0 = float(view.cfg["field"]["d0"])
+    with writer.saving(st.fig, str(out), dpi):
+        for f, (k, p) in enumerate(view.positions(idx)):
+            c, h = cen[f], half[f]
+            w = (c[0] - h, c[0] + h, c[1] - h, c[1] + h)
+            st.ax.set_xlim(w[0], w[1])
+            st.ax.set_ylim(w[2], w[3])
+            st.ring.set_visible(h < 8 * d0)
+            draw(f, k, p, w, h)
+            st.stamp.set_text(f"t = {t[k]:7.2f} s   {stages[stage[k]]} stage\n"
+                              f"view {2 * h:.3g} m across")
+            for cur in st.cursors:
+                cur.set_xdata([t[k], t[k]])
+            writer.grab_frame()
+            tick()
+
+
+def animate(view: RunView, out: Path, *, fps: int = 20, n_frames: int = 300,
+            trail: float = 5.0, dpi: int = 100, gif: bool = False,
+            progress: Callable[[int, int], None] | None = None) -> AnimationInfo:
+    """Render ``view`` to ``out`` (MP4, or GIF when ``gif``); ``n_frames`` frames at most,
+    evenly spaced over the simulated time, played at ``fps``."""
+    ffmpeg_path()
+    t = view.t
+    idx = frame_samples(t, n_frames)
+    total = 2 * idx.size
+    done = 0
+
+    def tick() -> None:
+        nonlocal done
+        done += 1
+        if progress is not None:
+            progress(done, total)
+
+    density = view.n > MAX_MARKERS
+    cen, half, c_bar = _first_pass(view, idx)
+    done = idx.size
+    if progress is not None:
+        progress(done, total)
+    st = _stage(view, idx, c_bar, dpi, density)
+    draw = _density_layer(st) if density else _marker_layer(st, view, idx, trail)
+    st.ax.legend(handles=st.handles, loc="lower right", fontsize=7, framealpha=0.85)
     writer = FFMpegWriter(fps=fps, metadata={"comment": MARKER},
                           codec=None if gif else "h264",
                           extra_args=None if gif else ["-pix_fmt", "yuv420p", "-crf", "23"])
     out.parent.mkdir(parents=True, exist_ok=True)
-    with writer.saving(fig, str(out), dpi):
-        for f, (k, p) in enumerate(view.positions(idx)):
-            c, h = cen[f], half[f]
-            x0, x1, y0, y1 = c[0] - h, c[0] + h, c[1] - h, c[1] + h
-            ax.set_xlim(x0, x1)
-            ax.set_ylim(y0, y1)
-            ring.set_visible(h < 8 * d0)
-            if density:
-                hist, _, _ = np.histogram2d(p[:, 0], p[:, 1], bins=DENSITY_BINS,
-                                            range=[[x0, x1], [y0, y1]])
-                image.set_data(np.ma.masked_equal(hist.T, 0))
-                image.set_extent((x0, x1, y0, y1))
-                image.norm.vmax = max(2.0, float(hist.max()))
-                image.changed()
-            else:
-                colour = STAGE_COLOURS[stage[k] % 3]
-                dots.set_offsets(p[:, :2])
-                dots.set_color(colour)
-                discs.set_offsets(p[:, :2])
-                discs.set_visible(h < 30 * d_s)
-                trails.set_segments(list(_trails(p_tr, t_tr, t[k], p, trail)) if trail > 0
-                                    else [])
-                if arrows is not None:
-                    arrows.set_offsets(p[:, :2])
-                    arrows.set_UVC(np.cos(theta[f]), np.sin(theta[f]))
-            stamp.set_text(f"t = {t[k]:7.2f} s   {stages[stage[k]]} stage\n"
-                           f"view {2 * h:.3g} m across")
-            for cur in cursors:
-                cur.set_xdata([t[k], t[k]])
-            writer.grab_frame()
-            tick()
-    plt.close(fig)
+    _write_frames(st, draw, view, idx, cen, half, writer, out, dpi, tick)
+    plt.close(st.fig)
     if gif:
         add_gif_comment(out, MARKER)
     frames, secs = probe(out)

@@ -13,6 +13,9 @@ import xarray as xr
 from matplotlib.collections import EllipseCollection
 from matplotlib.figure import Figure
 
+from uavswarm.viz.axes import axes3d
+from uavswarm.viz.dataset import one_seed, run_config, seed_suffix
+
 Array = np.ndarray
 
 MAX_DISCS = 5000
@@ -39,19 +42,17 @@ def plot_formation(ds: xr.Dataset) -> Figure:
     segment edges as rings about the central UAV, the target."""
     import matplotlib.pyplot as plt
 
-    from uavswarm.viz.plots import _axes3d, _cfg, _one, _seed
-
-    ds = _one(ds)
-    cfg = _cfg(ds)
+    ds = one_seed(ds)
+    cfg = run_config(ds)
     p = np.asarray(ds["position"].isel(time=-1).values, dtype=float)
     t_end = float(ds["time"].values[-1])
     n, dim = p.shape
     d_s = float(cfg["field"]["d_s"])
     fig = plt.figure(figsize=(7, 6.5))
-    title = f"final formation at t = {t_end:g} s, N = {n}{_seed(ds)}"
+    title = f"final formation at t = {t_end:g} s, N = {n}{seed_suffix(ds)}"
     p_o = np.asarray(cfg["field"]["p_o"], dtype=float)
     if dim == 3:
-        ax = _axes3d(fig, 1, 1, 1)
+        ax = axes3d(fig, 1, 1, 1)
         ax.scatter(p[:, 0], p[:, 1], p[:, 2], s=8, color="tab:blue", label="UAV")
         ax.plot(*p_o, "*", color="gold", mec="k", ms=14, ls="none", label="target $p_O$")
         ax.set_title(title, fontsize=10)

@@ -20,6 +20,9 @@ import xarray as xr
 from matplotlib.figure import Figure
 
 from uavswarm import metrics
+from uavswarm.viz.axes import axes3d
+from uavswarm.viz.dataset import one_seed, run_config, seed_suffix
+from uavswarm.viz.formation import plot_formation
 
 Array = np.ndarray
 
@@ -72,32 +75,6 @@ def _paths_title(n: int) -> str:
     return f"N = {n}" if shown == n else f"N = {n}, {shown} paths drawn"
 
 
-def _one(ds: xr.Dataset) -> xr.Dataset:
-    """The first seed of a batch, with ``attrs["seed_note"]`` saying which seed is drawn."""
-    if "seed" not in ds.dims:
-        return ds
-    n = ds.sizes["seed"]
-    one = ds.isel(seed=0)
-    sw = json.loads(ds.attrs.get("switch_time", "[]"))
-    one.attrs = {**ds.attrs, "switch_time": json.dumps(sw[:1]),
-                 "seed_note": f"seed {int(ds['seed'].values[0])} (1 of {n} seeds)"}
-    return one
-
-
-def _seed(ds: xr.Dataset) -> str:
-    """``", seed K (1 of M seeds)"`` for a multi-seed result, else ``""``."""
-    note = ds.attrs.get("seed_note")
-    return f", {note}" if note else ""
-
-
-def _axes3d(fig: Figure, *where: int) -> plt.Axes:
-    ax = fig.add_subplot(*where, projection="3d")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_zlabel("z [m]")
-    return ax
-
-
 def _draw_paths(ax: plt.Axes, p: Array, cfg: dict, ms: float) -> None:
     """Paths of the shown UAVs, start (○) and end (×) markers, the target; 2-D or 3-D axes."""
     n, dim = p.shape[1], p.shape[2]
@@ -115,10 +92,6 @@ def _draw_paths(ax: plt.Axes, p: Array, cfg: dict, ms: float) -> None:
         ax.set_ylabel("y [m]")
 
 
-def _cfg(ds: xr.Dataset) -> dict:
-    return json.loads(ds.attrs["config"])
-
-
 def _switch(ds: xr.Dataset) -> float | None:
     vals = json.loads(ds.attrs.get("switch_time", "[]"))
     return vals[0] if vals and vals[0] is not None else None
@@ -133,12 +106,12 @@ def _mark_switch(ax: plt.Axes, ds: xr.Dataset) -> None:
 def plot_trajectories(ds: xr.Dataset) -> Figure:
     """UAV paths with start (○) and end (×) markers, the target and ``d_0`` (3-D axes for a
     3-D run)."""
-    ds = _one(ds)
-    cfg = _cfg(ds)
+    ds = one_seed(ds)
+    cfg = run_config(ds)
     p = ds["position"].values
     n, dim = p.shape[1], p.shape[2]
     fig = plt.figure(figsize=(7, 6))
-    ax = _axes3d(fig, 1, 1, 1) if dim == 3 else fig.add_subplot(1, 1, 1)
+    ax = axes3d(fig, 1, 1, 1) if dim == 3 else fig.add_subplot(1, 1, 1)
     _draw_paths(ax, p, cfg, 5 if n <= MAX_PATHS else 1)
     ts = _switch(ds)
     if ts is not None:
@@ -149,7 +122,7 @@ def plot_trajectories(ds: xr.Dataset) -> Figure:
         p_o = cfg["field"]["p_o"]
         ax.add_patch(plt.Circle((p_o[0], p_o[1]), cfg["field"]["d0"], fill=False, ls="--",
                                 color="0.5", label=f"$d_0$ = {cfg['field']['d0']} m"))
-    ax.set_title(f"{cfg['name']}: {_paths_title(n)}, {cfg['stage']}{_seed(ds)}")
+    ax.set_title(f"{cfg['name']}: {_paths_title(n)}, {cfg['stage']}{seed_suffix(ds)}")
     ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
     return fig
@@ -158,7 +131,7 @@ def plot_trajectories(ds: xr.Dataset) -> Figure:
 def plot_clustering(ds: xr.Dataset) -> Figure:
     """Clustering metric ``C = 1/Σ d_ij`` and ``C̄ = 1/mean d_ij`` over time, each on its own
     axes (they differ by the factor ``N(N-1)/2``)."""
-    ds = _one(ds)
+    ds = one_seed(ds)
     p = ds["position"].values
     t = ds["time"].values
     dsum, how = pair_distance_sum_curve(p)
@@ -174,15 +147,15 @@ def plot_clustering(ds: xr.Dataset) -> Figure:
         a.set_yscale("log")
         _mark_switch(a, ds)
         a.legend(loc="best", fontsize=8)
-    ax.set_title(f"clustering metric{_seed(ds)}")
+    ax.set_title(f"clustering metric{seed_suffix(ds)}")
     fig.tight_layout()
     return fig
 
 
 def plot_min_distance(ds: xr.Dataset) -> Figure:
     """Minimum pairwise distance with the safety distance ``d_s``."""
-    ds = _one(ds)
-    cfg = _cfg(ds)
+    ds = one_seed(ds)
+    cfg = run_config(ds)
     fig, ax = plt.subplots(figsize=(7, 3.5))
     ax.plot(ds["time"], ds["min_distance"], color="k", lw=1, label="min $d_{ij}$")
     d_s = cfg["field"]["d_s"]
@@ -192,14 +165,14 @@ def plot_min_distance(ds: xr.Dataset) -> Figure:
     ax.set_ylabel("distance [m]")
     ax.set_ylim(bottom=0)
     ax.legend(fontsize=8)
-    ax.set_title(f"minimum pairwise distance{_seed(ds)}")
+    ax.set_title(f"minimum pairwise distance{seed_suffix(ds)}")
     fig.tight_layout()
     return fig
 
 
 def plot_cruise_signals(ds: xr.Dataset, agents: tuple[int, ...] = (0, 1, 2)) -> Figure:
     """``a_cmd`` and ``s`` (x axis) of a few UAVs during the cruise stage."""
-    ds = _one(ds)
+    ds = one_seed(ds)
     fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
     t = ds["time"].values
     agents = tuple(a for a in agents if a < ds.sizes["agent"])
@@ -217,7 +190,7 @@ def plot_cruise_signals(ds: xr.Dataset, agents: tuple[int, ...] = (0, 1, 2)) -> 
         if finite.any():
             axes[1].set_xlim(t[0], t[finite][-1] * 1.05)
     axes[0].legend(fontsize=8, ncol=4)
-    axes[0].set_title(f"cruise stage: commanded acceleration and sliding variable{_seed(ds)}")
+    axes[0].set_title(f"cruise stage: commanded acceleration and sliding variable{seed_suffix(ds)}")
     axes[1].set_xlabel("time [s]")
     fig.tight_layout()
     return fig
@@ -225,13 +198,13 @@ def plot_cruise_signals(ds: xr.Dataset, agents: tuple[int, ...] = (0, 1, 2)) -> 
 
 def plot_overview(ds: xr.Dataset) -> Figure:
     """Four panels: paths, C̄, min distance, ``a_cmd`` -- the README picture."""
-    ds = _one(ds)
-    cfg = _cfg(ds)
+    ds = one_seed(ds)
+    cfg = run_config(ds)
     p = ds["position"].values
     t = ds["time"].values
     n, dim = p.shape[1], p.shape[2]
     fig = plt.figure(figsize=(11, 8))
-    ax = _axes3d(fig, 2, 2, 1) if dim == 3 else fig.add_subplot(2, 2, 1)
+    ax = axes3d(fig, 2, 2, 1) if dim == 3 else fig.add_subplot(2, 2, 1)
     _draw_paths(ax, p, cfg, 4 if n <= MAX_PATHS else 1)
     ax.set_title(f"paths ({_paths_title(n)})")
     ax.legend(fontsize=7)
@@ -268,12 +241,10 @@ def plot_overview(ds: xr.Dataset) -> Figure:
         ax.set_ylabel("v [m/s]")
         ax.set_title("cluster: speed command")
         ax.legend(fontsize=7)
-    fig.suptitle(f"uavswarm {cfg['name']}{_seed(ds)}")
+    fig.suptitle(f"uavswarm {cfg['name']}{seed_suffix(ds)}")
     fig.tight_layout()
     return fig
 
-
-from uavswarm.viz.formation import plot_formation  # noqa: E402 (it uses the helpers above)
 
 PLOTS = {
     "trajectories.png": plot_trajectories,

@@ -11,17 +11,15 @@ with no network.  Sweep and ``compare`` directories get their own pages
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
-from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from uavswarm import __version__
-from uavswarm.viz.outfile import MARKER
-from uavswarm.viz.plots import clustering_subset, pair_distance_sum_curve
-from uavswarm.viz.source import RunView, follow, frame_samples, switch_time
+from uavswarm.viz.page import FigureHtml, Page, Section, Table, fmt, render
+from uavswarm.viz.plots import clustering_subset, pair_distance_sum_curve, subset_pair_distance_sum
+from uavswarm.viz.report_studies import compare_page, sweep_page
+from uavswarm.viz.source import RunView, follow, frame_samples, open_view, switch_time
 
 Array = np.ndarray
 
@@ -32,76 +30,6 @@ MAX_SELECTABLE = 20
 MAX_CURVE_SAMPLES = 600
 STAGE_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c")
 COLOUR_NAMES = ("blue", "orange", "green")
-
-
-@dataclass
-class Table:
-    header: list[str]
-    rows: list[list[str]]
-
-
-@dataclass
-class Section:
-    id: str
-    heading: str
-    figure: str = ""
-    frames: int = 0
-    table: Table | None = None
-    pre: str = ""
-    note: str = ""
-
-
-@dataclass
-class Page:
-    title: str
-    lead: list[str]
-    sections: list[Section]
-    provenance: list[tuple[str, str]] = field(default_factory=list)
-
-
-def fmt(x: Any) -> str:
-    """A number for a table cell (``—`` for missing or non-finite)."""
-    if x is None:
-        return "—"
-    if isinstance(x, bool | str):
-        return str(x)
-    if isinstance(x, int | np.integer):
-        return str(int(x))
-    x = float(x)
-    if not np.isfinite(x):
-        return "—"
-    return f"{x:.4g}"
-
-
-class FigureHtml:
-    """Figures as HTML fragments; plotly.js inlined with the first one only."""
-
-    def __init__(self) -> None:
-        self.first = True
-
-    def __call__(self, fig: Any, div_id: str) -> str:
-        html = fig.to_html(full_html=False, include_plotlyjs=self.first, div_id=div_id,
-                           auto_play=False, default_height=f"{fig.layout.height or 450}px",
-                           default_width=f"{fig.layout.width}px" if fig.layout.width else "100%",
-                           config={"displaylogo": False})
-        self.first = False
-        return html
-
-
-def render(page: Page) -> str:
-    """The page as HTML (Jinja2 template ``templates/report.html.j2``, autoescaped)."""
-    import jinja2
-    import plotly
-
-    env = jinja2.Environment(
-        loader=jinja2.FileSystemLoader(Path(__file__).parent / "templates"),
-        autoescape=True, trim_blocks=True, lstrip_blocks=True)
-    made = [("report written", datetime.now(UTC).isoformat(timespec="seconds")),
-            ("report by", f"uavswarm {__version__}")]
-    return env.get_template("report.html.j2").render(
-        title=page.title, lead=page.lead, sections=page.sections,
-        provenance=[*page.provenance, *made], marker=MARKER, version=__version__,
-        plotly_version=plotly.__version__)
 
 
 # ------------------------------------------------------------------------------ one run
@@ -189,13 +117,11 @@ def signals_figure(view: RunView) -> tuple[Any, str]:
     ds, t = view.ds, view.t
     ks = _curve_samples(t)
     sub = clustering_subset(view.n)
-    p = ds["position"].isel(time=ks)
-    p = np.asarray((p if sub is None else p.isel(agent=sub)).values, dtype=float)
+    pos = ds["position"].isel(time=ks)
+    p = np.asarray((pos if sub is None else pos.isel(agent=sub)).values, dtype=float)
     if sub is None:
         dsum, how = pair_distance_sum_curve(p)
     else:
-        from uavswarm.viz.plots import subset_pair_distance_sum
-
         dsum, how = subset_pair_distance_sum(p, view.n)
     rows = ["C = 1/Σ d_ij [1/m]", "C̄ = 1/mean d_ij [1/m]", "min d_ij [m]"]
     has_s, has_a = "s" in ds, "a_cmd" in ds
@@ -245,7 +171,8 @@ def signals_figure(view: RunView) -> tuple[Any, str]:
 def _metrics_table(m: dict[str, Any], seed: int) -> Table:
     if "mean" in m:
         ci = m.get("ci95", {})
-        mine = next((r for r in m.get("per_seed", []) if r.get("seed") == seed), {})
+        mine: dict[str, Any] = next(
+            (r for r in m.get("per_seed", []) if r.get("seed") == seed), {})
         rows = [[k, fmt(mine.get(k)), fmt(v),
                  "—" if not ci.get(k) else f"[{fmt(ci[k][0])}, {fmt(ci[k][1])}]"]
                 for k, v in m["mean"].items()]
@@ -312,15 +239,9 @@ def build_report(results: Path, seed: int | None = None, n_frames: int = 120) ->
     """The HTML report of a run, sweep or compare directory, and which kind it was."""
     kind = results_kind(results)
     if kind == "compare":
-        from uavswarm.viz.report_studies import compare_page
-
         return render(compare_page(results)), kind
     if kind == "sweep":
-        from uavswarm.viz.report_studies import sweep_page
-
         return render(sweep_page(results)), kind
-    from uavswarm.viz.source import open_view
-
     view = open_view(results, seed)
     metrics, config_text = _run_files(results, view)
     return render(run_page(view, metrics, config_text, n_frames)), kind

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from uavswarm.viz.report import FigureHtml, Page, Section, Table, fmt
+from uavswarm.viz.page import FigureHtml, Page, Section, Table, fmt
 
 PASS_COLOUR, FAIL_COLOUR = "#1f77b4", "#d62728"
 
