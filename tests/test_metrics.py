@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from uavswarm import metrics as m
+from uavswarm.metrics import distances, graph
 
 SQ2 = math.sqrt(2.0)
 TRIANGLE = np.array([[0.0, 0.0], [1.0, 0.0], [0.5, math.sqrt(3.0) / 2]])
@@ -127,7 +128,7 @@ def test_nearest_neighbour_tree_path_matches_dense(monkeypatch: pytest.MonkeyPat
     p[1, 2, 5] = np.nan
     p[0, 1, 7] = p[0, 1, 8]  # coincident UAVs: d_min = 0
     dense = m.nearest_neighbour_distance(p)
-    monkeypatch.setattr(m, "DENSE_PAIRS_MAX_N", 10)
+    monkeypatch.setattr(distances, "DENSE_PAIRS_MAX_N", 10)
     tree = m.nearest_neighbour_distance(p)
     assert tree.shape == (2, 3, 200)
     np.testing.assert_allclose(tree, dense, rtol=1e-12)
@@ -166,8 +167,8 @@ def test_deviation_energy_tree_path_matches_dense(monkeypatch: pytest.MonkeyPatc
     p = rng.uniform(0, 10, size=(3, 150, 2))
     p[2, 0, 0] = np.nan
     dense = m.deviation_energy(p, d_ref=1.0, r=2.0)
-    monkeypatch.setattr(m, "DENSE_PAIRS_MAX_N", 10)
-    monkeypatch.setattr(m, "DENSE_GRAPH_MAX_N", 10)
+    monkeypatch.setattr(distances, "DENSE_PAIRS_MAX_N", 10)
+    monkeypatch.setattr(graph, "DENSE_GRAPH_MAX_N", 10)
     tree = m.deviation_energy(p, d_ref=1.0, r=2.0)
     np.testing.assert_allclose(tree[:2], dense[:2], rtol=1e-12)
     assert dense[0] > 0 and np.isnan(dense[2]) and np.isnan(tree[2])
@@ -219,7 +220,7 @@ def test_normalised_connectivity_sparse_matches_dense(monkeypatch: pytest.Monkey
     p[3, 0, 1] = np.nan
     dense = m.normalised_connectivity(p, r=2.0)
     lam_dense = m.algebraic_connectivity(p, r=2.0)
-    monkeypatch.setattr(m, "DENSE_GRAPH_MAX_N", 10)
+    monkeypatch.setattr(graph, "DENSE_GRAPH_MAX_N", 10)
     sparse = m.normalised_connectivity(p, r=2.0)
     np.testing.assert_array_equal(sparse, dense)
     assert np.isnan(dense[3]) and 0.5 < dense[0] < 1.0

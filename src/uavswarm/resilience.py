@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from uavswarm.metrics.series import _stays_time
+from uavswarm.metrics.series import stays_time
 from uavswarm.sensing import graph_components
 
 Array = np.ndarray
@@ -60,7 +60,7 @@ def recluster_time(t: Array, c_bar: Array, t_loss: Array, tol: float = RECLUSTER
     final = c_bar[:, -1:]
     err = np.abs(c_bar / final - 1.0)
     err = np.where(t[None, :] >= t_loss[:, None], err, np.nan)
-    return _stays_time(err, t, tol) - t_loss
+    return stays_time(err, t, tol) - t_loss
 
 
 def value_before(t: Array, x: Array, t_event: Array) -> Array:

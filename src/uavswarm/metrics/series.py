@@ -15,15 +15,17 @@ from scipy import signal
 Array = np.ndarray
 
 
-def _flat(p: Array, event_ndim: int = 2) -> tuple[Array, tuple[int, ...]]:
-    """``(..., *event)`` -> ``(B, *event)`` and the batch shape."""
+def flatten_batch(p: Array, event_ndim: int = 2) -> tuple[Array, tuple[int, ...]]:
+    """Flatten the batch axes: ``p (..., *event)`` -> ``(B, *event)`` with ``B = Π batch``
+    (``event`` the last ``event_ndim`` axes), and the batch shape ``(...)`` to reshape back."""
     p = np.asarray(p, dtype=float)
     batch = p.shape[: p.ndim - event_ndim]
     return p.reshape((-1, *p.shape[p.ndim - event_ndim:])), batch
 
 
-def _finite_snapshot(p: Array) -> Array:
-    """``(..., N, dim) -> (...)``: True where the whole snapshot is finite."""
+def finite_snapshot(p: Array) -> Array:
+    """Validity of snapshots: ``(..., N, dim) -> (...)``, True where every ``p_i`` of the
+    snapshot is finite (the samples the windowed and convergence metrics use)."""
     return np.all(np.isfinite(p), axis=(-1, -2))
 
 
@@ -88,7 +90,7 @@ def total_variation_rate(u: Array, t: Array, t_start: float) -> Array:
     Steps next to a NaN sample are left out.  ``u (..., T, N, dim)`` -> ``(...)``."""
     w, tw = _window(u, t, t_start)
     n = w.shape[-2]
-    valid = _finite_snapshot(w)
+    valid = finite_snapshot(w)
     with _quiet():
         tv = np.nansum(np.abs(np.diff(w, axis=-3)), axis=(-1, -2, -3))
     return tv / (_valid_span(valid, tw) * n)
@@ -110,7 +112,7 @@ def zero_crossing_rate(s: Array, t: Array, t_start: float) -> Array:
     ``2f``.  Exact zeros and NaN samples carry the previous sign (``+, 0, -`` is one change).
     ``s (..., T, N, dim)`` -> ``(...)``."""
     w, tw = _window(s, t, t_start)
-    valid = _finite_snapshot(w)
+    valid = finite_snapshot(w)
     sgn = np.sign(np.where(np.isfinite(w), w, 0.0))
     tidx = np.arange(w.shape[-3]).reshape(-1, 1, 1)
     last = np.maximum.accumulate(np.where(sgn != 0, tidx, -1), axis=-3)
@@ -132,8 +134,8 @@ def hf_power(u: Array, t: Array, t_start: float, f_cut: float, method: str = "pe
     Uses the valid samples only, assumed uniformly spaced.  ``u (..., T, N, dim)`` -> two
     ``(...)`` arrays (NaN with fewer than 4 valid samples; ``R_HF`` NaN for a constant ``u``)."""
     w, tw = _window(u, t, t_start)
-    x, batch = _flat(w, 3)
-    valid = _finite_snapshot(x)
+    x, batch = flatten_batch(w, 3)
+    valid = finite_snapshot(x)
     p_hf = np.full(x.shape[0], np.nan)
     ratio = np.full(x.shape[0], np.nan)
     for b in range(x.shape[0]):
@@ -261,9 +263,10 @@ def net_displacement(p: Array, t: Array, t_start: float) -> Array:
 # --------------------------------------------------------------------------------------------
 # Convergence times (theory.md §11)
 # --------------------------------------------------------------------------------------------
-def _stays_time(err: Array, t: Array, band: float) -> Array:
-    """First valid time after which ``err (..., T)`` stays ``≤ band`` over the remaining valid
-    (finite) samples; NaN if the last valid sample is outside the band or none is valid."""
+def stays_time(err: Array, t: Array, band: float) -> Array:
+    """First valid time after which ``err (..., T)`` stays within the band:
+    ``min {t_k : err_j ≤ band for every valid j ≥ k}`` over the valid (finite) samples; NaN if
+    the last valid sample is outside the band or none is valid.  Returns ``(...)``."""
     t = np.asarray(t, dtype=float)
     if t.shape != err.shape[-1:]:
         raise ValueError(f"t {t.shape} does not match the time axis of {err.shape}")
@@ -288,7 +291,7 @@ def reaching_time(s: Array, t: Array, band: float) -> Array:
     end, over the samples where ``s`` is finite (the other stage's NaN samples are skipped).
     ``s (..., T, N, dim)`` -> ``(...)``; NaN if never reached."""
     s = np.asarray(s, dtype=float)
-    return _stays_time(_snapshot_max(np.max(np.abs(s), axis=-1)), t, band)
+    return stays_time(_snapshot_max(np.max(np.abs(s), axis=-1)), t, band)
 
 
 def settling_time(p: Array, t: Array, band: float) -> Array:
@@ -296,11 +299,11 @@ def settling_time(p: Array, t: Array, band: float) -> Array:
     position (its last finite sample).  Measured against the end of the record, so a run that
     has not settled reads close to its end.  ``p (..., T, N, dim)`` -> ``(...)``."""
     p = np.asarray(p, dtype=float)
-    valid = _finite_snapshot(p)  # (..., T)
+    valid = finite_snapshot(p)  # (..., T)
     kl = p.shape[-3] - 1 - np.argmax(valid[..., ::-1], axis=-1)
     final = np.take_along_axis(p, kl[..., None, None, None], axis=-3)
     err = np.linalg.norm(p - final, axis=-1)
-    return np.where(valid.any(axis=-1), _stays_time(_snapshot_max(err), t, band), np.nan)
+    return np.where(valid.any(axis=-1), stays_time(_snapshot_max(err), t, band), np.nan)
 
 
 def time_to_cluster(p: Array, t: Array, p_o: Array, radius: float) -> Array:
@@ -310,4 +313,4 @@ def time_to_cluster(p: Array, t: Array, p_o: Array, radius: float) -> Array:
     p = np.asarray(p, dtype=float)
     p_o = np.asarray(p_o, dtype=float)
     err = np.linalg.norm(p - p_o[..., None, None, :], axis=-1)
-    return _stays_time(_snapshot_max(err), t, radius)
+    return stays_time(_snapshot_max(err), t, radius)
