@@ -3,16 +3,174 @@ oscillating -- the method of Li, Fu, Gao & Li, "Control of UAV Swarms to Cruise 
 Considering Rhythmless Coupled Oscillation", Drones 2025, 9(4), 271, with the classical
 alternatives to compare it against.
 
-Layers (docs/architecture.md): core (fields, reaching, models, plants, pairs, control,
-metrics, stability; numba kernels beneath) -> engine (engine) -> edges (config, mission,
-plugins, io, summary, viz, cli).  No core module imports the engine or an edge module.
+The public API is this package: a script and a plug-in import from ``uavswarm`` only::
+
+    import uavswarm as us
+
+    cfg = us.load_scenario(preset="paper-mission", overrides=["n_agents=10"])
+    run = us.run_scenario(cfg, seeds=[0, 1])
+    rows = us.summarize(run)          # one dict of metrics per seed
+    ds = us.to_dataset(run)           # the record as an xarray Dataset
+
+Extension points (each a :class:`Registry`; ``register(name, obj, **options)``):
+``reaching_laws``, ``schedules``, ``backends``, ``plants``, ``stages``, ``baselines``,
+``metric_functions``, ``summary_entries`` (:func:`register_summary`), ``reward_terms`` and the
+``compare`` registries (``compare_methods``, ``compare_metrics``, ``compare_scenarios``).
+Base classes and protocols: :class:`Plant`, :class:`PlantBase`, :class:`PlantEntry`,
+:class:`Edit`; :class:`Controller`, :class:`ControllerBase`, :class:`StageContext`,
+:class:`Stage`, :class:`Mission`; :class:`Baseline`, :class:`BaselineParams`,
+:class:`LawParams`, :class:`Strict` (a parameter model); :class:`PairField` (the pair law
+handed to a controller); :class:`Context` (what a summary entry reads).
+
+Names are resolved on first use (PEP 562), so ``import uavswarm`` costs nothing and the
+layers below never import the edges.  The layers are in docs/architecture.md.
 """
 
-from importlib.metadata import PackageNotFoundError, version
+from __future__ import annotations
 
-try:
-    __version__ = version("uavswarm")
-except PackageNotFoundError:  # running from a source tree without installation
-    __version__ = "0.0.0+unknown"
+from importlib import import_module
+from typing import TYPE_CHECKING, Any
 
-__all__ = ["__version__"]
+from uavswarm.version import __version__
+
+_WHERE: dict[str, str] = {
+    # scenarios
+    "Scenario": "uavswarm.config", "ConfigError": "uavswarm.errors",
+    "load_scenario": "uavswarm.config", "build_scenario": "uavswarm.config",
+    "scenario_model": "uavswarm.config", "apply_overrides": "uavswarm.config",
+    "load_plugins": "uavswarm.config.plugins", "PluginError": "uavswarm.config.plugins",
+    # running and results
+    "run_scenario": "uavswarm.sim.mission", "Run": "uavswarm.sim.mission",
+    "plant_of": "uavswarm.sim.mission", "controller_of": "uavswarm.sim.mission",
+    "summarize": "uavswarm.sim.summary", "aggregate": "uavswarm.sim.summary",
+    "to_dataset": "uavswarm.io.trajectory", "open_trajectory": "uavswarm.io.trajectory",
+    # registries
+    "Registry": "uavswarm.registry",
+    "reaching_laws": "uavswarm.reaching", "schedules": "uavswarm.fields",
+    "backends": "uavswarm.pairs", "plants": "uavswarm.plants", "stages": "uavswarm.stages",
+    "baselines": "uavswarm.control.baselines", "metric_functions": "uavswarm.metrics",
+    "summary_entries": "uavswarm.sim.summary", "register_summary": "uavswarm.sim.summary",
+    "reward_terms": "uavswarm.rewards",
+    "compare_methods": "uavswarm.studies.compare", "compare_metrics": "uavswarm.studies.compare",
+    "compare_scenarios": "uavswarm.studies.compare",
+    # base classes and protocols
+    "Plant": "uavswarm.plants", "PlantBase": "uavswarm.plants", "PlantEntry": "uavswarm.plants",
+    "Edit": "uavswarm.plants", "DoubleIntegrator": "uavswarm.plants",
+    "Unicycle": "uavswarm.plants", "MissionPlant": "uavswarm.plants",
+    "Controller": "uavswarm.control.base", "ControllerBase": "uavswarm.control.base",
+    "StageContext": "uavswarm.control.base", "Stage": "uavswarm.stages",
+    "Mission": "uavswarm.stages", "Baseline": "uavswarm.control.baselines",
+    "BaselineParams": "uavswarm.control.baselines", "ApfController": "uavswarm.control.apf",
+    "LawParams": "uavswarm.reaching", "Strict": "uavswarm.params",
+    "PairField": "uavswarm.pairs", "attraction": "uavswarm.fields",
+    "Context": "uavswarm.sim.summary", "Metric": "uavswarm.metrics",
+}
+
+__all__ = [
+    "ApfController",
+    "Baseline",
+    "BaselineParams",
+    "ConfigError",
+    "Context",
+    "Controller",
+    "ControllerBase",
+    "DoubleIntegrator",
+    "Edit",
+    "LawParams",
+    "Metric",
+    "Mission",
+    "MissionPlant",
+    "PairField",
+    "Plant",
+    "PlantBase",
+    "PlantEntry",
+    "PluginError",
+    "Registry",
+    "Run",
+    "Scenario",
+    "Stage",
+    "StageContext",
+    "Strict",
+    "Unicycle",
+    "__version__",
+    "aggregate",
+    "apply_overrides",
+    "attraction",
+    "backends",
+    "baselines",
+    "build_scenario",
+    "compare_methods",
+    "compare_metrics",
+    "compare_scenarios",
+    "controller_of",
+    "load_plugins",
+    "load_scenario",
+    "metric_functions",
+    "open_trajectory",
+    "plant_of",
+    "plants",
+    "reaching_laws",
+    "register_summary",
+    "reward_terms",
+    "run_scenario",
+    "scenario_model",
+    "schedules",
+    "stages",
+    "summarize",
+    "summary_entries",
+    "to_dataset",
+]
+
+
+def __getattr__(name: str) -> Any:
+    where = _WHERE.get(name)
+    if where is None:
+        raise AttributeError(f"module 'uavswarm' has no attribute {name!r}")
+    value = getattr(import_module(where), name)
+    globals()[name] = value  # resolved once
+    return value
+
+
+def __dir__() -> list[str]:
+    return __all__
+
+
+if TYPE_CHECKING:  # what a type checker and an IDE see
+    from uavswarm.config import (
+        Scenario,
+        apply_overrides,
+        build_scenario,
+        load_scenario,
+        scenario_model,
+    )
+    from uavswarm.config.plugins import PluginError, load_plugins
+    from uavswarm.control.apf import ApfController
+    from uavswarm.control.base import Controller, ControllerBase, StageContext
+    from uavswarm.control.baselines import Baseline, BaselineParams, baselines
+    from uavswarm.errors import ConfigError
+    from uavswarm.fields import attraction, schedules
+    from uavswarm.io.trajectory import open_trajectory, to_dataset
+    from uavswarm.metrics import Metric, metric_functions
+    from uavswarm.pairs import PairField, backends
+    from uavswarm.plants import (
+        DoubleIntegrator,
+        Edit,
+        MissionPlant,
+        Plant,
+        PlantBase,
+        PlantEntry,
+        Unicycle,
+        plants,
+    )
+    from uavswarm.reaching import LawParams, reaching_laws
+    from uavswarm.registry import Registry
+    from uavswarm.rewards import reward_terms
+    from uavswarm.sim.mission import Run, controller_of, plant_of, run_scenario
+    from uavswarm.sim.summary import (
+        Context,
+        aggregate,
+        register_summary,
+        summary_entries,
+    )
+    from uavswarm.stages import Mission, Stage, stages
+    from uavswarm.studies.compare import compare_methods, compare_metrics, compare_scenarios

@@ -23,7 +23,6 @@ from typing import Any
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
-from scipy import integrate
 
 from uavswarm.registry import Registry
 
@@ -170,6 +169,8 @@ def reaching_time(name: str, s0: float, **p: float) -> float:
     of the exact integral (for ``clrco`` the closed form :func:`clrco_reaching_bound` is exact
     only at ``δ = 1`` and an upper bound below).
     """
+    from scipy import integrate  # lazy: scipy.integrate costs ~0.3 s of import
+
     a = abs(float(s0))
     if name == "constant":
         return a / p["eps"]

@@ -32,8 +32,6 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components
 
 from uavswarm.fields import PiecewiseAffine, khatib_weight
 
@@ -192,6 +190,9 @@ def graph_components(adj: Array, member: Array | None = None) -> Array:
         return np.rint(count).astype(int).reshape(shape)
     k, i, j = np.nonzero(a)
     size = a.shape[0] * n
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
     graph = csr_matrix((np.ones(k.size, np.int8), (k * n + i, k * n + j)), shape=(size, size))
     labels = connected_components(graph, directed=False)[1].reshape(-1, n)
     labels = np.sort(np.where(m, labels, -1), axis=-1)

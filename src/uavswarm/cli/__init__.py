@@ -29,7 +29,14 @@ def __getattr__(name: str) -> Any:
 
 
 def main() -> None:
-    """Console entry point."""
+    """Console entry point (``uavswarm --version`` answers before typer and the package load)."""
+    import sys
+
+    if sys.argv[1:] == ["--version"]:
+        from uavswarm.version import __version__
+
+        print(f"uavswarm {__version__}")
+        return
     from uavswarm.cli.guard import run_app
     from uavswarm.cli.root import app
 

@@ -7,7 +7,6 @@ from typing import Annotated
 
 import typer
 
-from uavswarm import __version__
 from uavswarm.cli import info, run, view
 from uavswarm.cli.compare import compare_cmd
 from uavswarm.cli.figures import figures_cmd
@@ -15,6 +14,7 @@ from uavswarm.cli.guard import App
 from uavswarm.cli.realism import realism_cmd
 from uavswarm.cli.robustness import robustness_cmd
 from uavswarm.cli.sweep import sweep_app
+from uavswarm.version import __version__
 
 app = App(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
           help="Simulate UAV swarms that cruise to a target and cluster there "

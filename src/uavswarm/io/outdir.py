@@ -103,7 +103,7 @@ def _write_manifest(out: Path, staging: Path, files: list[str], complete: bool,
                     run_id: str) -> None:
     """Write the manifest through a temporary file in ``staging`` (so a kill leaves nothing
     beside the results) and a rename."""
-    from uavswarm import __version__
+    from uavswarm.version import __version__
 
     body = {"tool": "uavswarm", "version": __version__, "run_id": run_id,
             "complete": complete, "files": sorted(files),

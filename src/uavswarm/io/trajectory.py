@@ -22,8 +22,8 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from uavswarm import __version__
 from uavswarm.sim.mission import Run, velocities_of
+from uavswarm.version import __version__
 
 UNITS = {
     "position": "m", "velocity": "m/s", "heading": "rad", "s": "m/s", "a_cmd": "m/s^2",

@@ -10,7 +10,6 @@ import warnings
 from collections.abc import Iterator
 
 import numpy as np
-from scipy import signal
 
 Array = np.ndarray
 
@@ -133,6 +132,8 @@ def hf_power(u: Array, t: Array, t_start: float, f_cut: float, method: str = "pe
     whenever the tail is pure chatter, however small: always report ``P_HF`` (or the TV) too.
     Uses the valid samples only, assumed uniformly spaced.  ``u (..., T, N, dim)`` -> two
     ``(...)`` arrays (NaN with fewer than 4 valid samples; ``R_HF`` NaN for a constant ``u``)."""
+    from scipy import signal  # lazy: scipy.signal costs ~0.5 s of import
+
     w, tw = _window(u, t, t_start)
     x, batch = flatten_batch(w, 3)
     valid = finite_snapshot(x)

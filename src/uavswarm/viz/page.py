@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from uavswarm import __version__
+from uavswarm.version import __version__
 from uavswarm.viz.outfile import MARKER
 
 
