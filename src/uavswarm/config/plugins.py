@@ -9,18 +9,26 @@ A plug-in is an importable module; importing it registers its entries.  Three wa
   :func:`load_entry_points`, which the command line calls once at start).
 
 A sweep imports the same modules on every Dask worker before it runs a case
-(every task carries the driver's :func:`loaded` list and ``uavswarm.sweep.run.run_task`` imports
-it before it validates the case), so a sweep over a user's law runs on workers that never saw
-the command line.  A module must be importable on the workers: from the working directory (a
-local cluster) or installed (a remote one).
+(every task carries the driver's :func:`loaded` list and ``uavswarm.sweep.tasks.run_task``
+imports it before it validates the case), so a sweep over a user's law runs on workers that
+never saw the command line.  On a cluster given by ``--scheduler`` (or a client connected
+to an address), the sweep first ships each plug-in's source (:func:`plugin_source`: a ``.py``
+file or its top-level package directory) to the workers and checks that it imports on every
+one of them (:mod:`uavswarm.sweep.upload`); an installed plug-in (under site-packages) is not
+shipped, it must be installed on the workers too.  A local cluster's workers share this
+machine's files and import path: nothing is shipped there.
 """
 
 from __future__ import annotations
 
 import importlib
+import site
 import sys
+import sysconfig
 from collections.abc import Iterable
 from importlib.metadata import entry_points
+from pathlib import Path
+from typing import Literal
 
 ENTRY_POINT_GROUP = "uavswarm.plugins"
 
@@ -67,3 +75,48 @@ def load_for_cli(modules: Iterable[str] | None) -> list[str]:
 def loaded() -> list[str]:
     """Plug-in modules imported so far (in order)."""
     return list(_loaded)
+
+
+def installed_roots() -> list[Path]:
+    """Directories of installed code: the standard library and every site-packages."""
+    paths = sysconfig.get_paths()
+    roots = {paths[k] for k in ("stdlib", "platstdlib", "purelib", "platlib") if k in paths}
+    roots.update(site.getsitepackages())
+    roots.add(site.getusersitepackages())
+    return sorted(Path(r).resolve() for r in roots if r)
+
+
+SourceKind = Literal["file", "package"]
+
+
+def plugin_source(name: str) -> tuple[SourceKind, Path] | None:
+    """What to ship to the workers for the imported plug-in module ``name``.
+
+    ``("file", path)``: a top-level module that is one ``.py`` file; ``("package", dir)``:
+    the directory of the top-level package holding ``name`` (for ``examples.plugin``, the
+    ``examples`` directory: a dotted module needs its parents on the workers too).  ``None``:
+    nothing to ship, because the module is installed (under :func:`installed_roots`) or part of
+    ``uavswarm``; the workers must have it already.  Raises :class:`PluginError` for a module
+    with no source file to ship (a compiled extension, a module inside an archive)."""
+    top = name.partition(".")[0]
+    if top == "uavswarm":
+        return None
+    spec = importlib.import_module(name).__spec__
+    top_spec = importlib.import_module(top).__spec__
+    if spec is None or top_spec is None or not spec.has_location or spec.origin is None:
+        raise PluginError(f"plugin {name!r} has no source file to send to the workers; "
+                          "install it on the workers")
+    path = Path(spec.origin).resolve()
+    if any(path.is_relative_to(root) for root in installed_roots()):
+        return None
+    if top_spec.submodule_search_locations is None:  # a top-level module
+        if path.suffix != ".py" or not path.is_file():
+            raise PluginError(f"plugin {name!r} comes from {str(path)!r}, not a .py file: "
+                              "cannot send it to the workers; install it on the workers")
+        return "file", path
+    for entry in top_spec.submodule_search_locations:
+        d = Path(entry).resolve()
+        if path.is_relative_to(d) and d.is_dir():
+            return "package", d
+    raise PluginError(f"plugin {name!r}: package {top!r} has no directory holding "
+                      f"{str(path)!r}: cannot send it to the workers; install it on the workers")
