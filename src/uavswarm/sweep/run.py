@@ -24,16 +24,16 @@ from uavswarm.sweep.spec import (
     SweepError,
 )
 from uavswarm.sweep.store import (
-    _lock,
     check_sweep_dir,
     load_results,
+    lock_dir,
     remove_stale_temporaries,
     write_manifest,
     write_part,
     write_trajectory,
 )
 from uavswarm.sweep.tasks import (
-    _error_text,
+    error_text,
     failed_rows,
     plan_tasks,
     run_task,
@@ -161,7 +161,7 @@ def run_sweep(sweep: Sweep, out: str | Path, *, client: Any = None, scheduler: s
         if client is None and pending:  # nothing to run: no cluster either
             client = stack.enter_context(open_client(scheduler, workers, connect_timeout))
         out.mkdir(parents=True, exist_ok=True)
-        stack.enter_context(_lock(out))
+        stack.enter_context(lock_dir(out))
         write_manifest(out, sweep)
         remove_stale_temporaries(out)
         if not pending:
@@ -207,7 +207,7 @@ def _execute(sweep: Sweep, pending: list[Case], out: Path, client: Any, n_worker
                     result = fut.result()
                     rows, trajs = result["rows"], result["trajectories"]
                 except KilledWorker as e:  # the task took down its workers too often
-                    msg, _ = _error_text(e)
+                    msg, _ = error_text(e)
                     rows, trajs = failed_rows(task, msg), {}
                 # any other error (lost scheduler, cancelled) propagates: what finished is
                 # flushed below and the rest stays pending for a rerun

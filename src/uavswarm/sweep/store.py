@@ -174,8 +174,11 @@ def write_manifest(out: Path, sweep: Sweep) -> None:
 
 
 @contextlib.contextmanager
-def _lock(out: Path) -> Iterator[None]:
-    """One sweep process per output directory; a lock left by a killed process is taken."""
+def lock_dir(out: Path) -> Iterator[None]:
+    """Hold ``out``'s lock file for the context: one sweep process per output directory.
+
+    The lock file holds ``"host pid"``; a lock left by a process of this host that is gone is
+    taken over, a live one (or one of another host) raises :class:`SweepError`."""
     p = out / LOCK
     me = f"{socket.gethostname()} {os.getpid()}"
     for _ in range(2):

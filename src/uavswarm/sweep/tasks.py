@@ -94,7 +94,9 @@ def _simulate(cfg: Scenario, seeds: list[int], want_traj: bool, decimate: int
     return summaries, trajs, reasons
 
 
-def _error_text(e: BaseException) -> tuple[str, str]:
+def error_text(e: BaseException) -> tuple[str, str]:
+    """``(message, traceback)`` of a failed case: ``"Type: first line"`` of ``e`` (at most
+    500 characters) and the end of its formatted traceback (at most 4000)."""
     first = (str(e).strip().splitlines() or [""])[0]
     msg = f"{type(e).__name__}: {first}" if first else type(e).__name__
     return msg[:500], "".join(traceback.format_exception(e))[-4000:]
@@ -110,7 +112,7 @@ def _ok_row(cid: str, seed: int, summary: dict[str, float], attempts: int, reaso
 
 
 def _failed_row(cid: str, seed: int, err: BaseException, attempts: int) -> dict[str, Any]:
-    msg, tb = _error_text(err)
+    msg, tb = error_text(err)
     return {"case_id": cid, "seed": seed, "status": "failed", "error": msg,
             "traceback": tb, "attempts": attempts}
 
