@@ -37,7 +37,8 @@ worker died is recorded once.  ``DIR/sweep.json`` (the manifest) lists every cas
 
 Modules: :mod:`~uavswarm.sweep.spec` (schema, expansion, case IDs), :mod:`~uavswarm.sweep.tasks`
 (what a worker runs), :mod:`~uavswarm.sweep.store` (files on disk, status, tables) and
-:mod:`~uavswarm.sweep.run` (the Dask execution); this package exports their public names.
+:mod:`~uavswarm.sweep.run` (the Dask execution) and :mod:`~uavswarm.sweep.upload` (plug-ins
+shipped to a remote cluster's workers); this package exports their public names.
 """
 
 from uavswarm.sweep.run import SweepReport, default_workers, open_client, run_sweep
@@ -65,11 +66,12 @@ from uavswarm.sweep.store import (
     sweep_table,
 )
 from uavswarm.sweep.tasks import failed_rows, pin_threads, plan_tasks, run_task
+from uavswarm.sweep.upload import ship_plugins
 
 __all__ = [
     "MANIFEST", "RESULTS", "THREAD_ENV", "TRAJECTORIES", "Case", "Status", "Sweep", "SweepError",
     "SweepReport", "SweepSpec", "case_id", "default_workers", "expand", "failed_rows",
     "load_results", "load_sweep", "open_client", "package_version", "parse_sweep", "pin_threads",
-    "plan_tasks", "read_manifest", "read_parts", "run_sweep", "run_task", "sweep_status",
-    "sweep_table",
+    "plan_tasks", "read_manifest", "read_parts", "run_sweep", "run_task", "ship_plugins",
+    "sweep_status", "sweep_table",
 ]

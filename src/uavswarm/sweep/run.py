@@ -15,6 +15,7 @@ from typing import Any
 
 from rich.markup import escape
 
+from uavswarm.config.plugins import loaded
 from uavswarm.errors import shorten
 from uavswarm.sweep.spec import (
     RESULTS,
@@ -38,6 +39,7 @@ from uavswarm.sweep.tasks import (
     plan_tasks,
     run_task,
 )
+from uavswarm.sweep.upload import ship_plugins
 
 
 # ------------------------------------------------------------------------------ execution
@@ -142,7 +144,9 @@ def run_sweep(sweep: Sweep, out: str | Path, *, client: Any = None, scheduler: s
 
     ``client``: an existing :class:`distributed.Client`; else ``scheduler`` (an address), else
     a local cluster of ``workers`` processes.  Finished IDs are skipped (failed ones too unless
-    ``retry_failed``).  Validation and the connection happen before anything is written.
+    ``retry_failed``).  Validation, the connection and, on a cluster given by an address, the
+    plug-ins' upload and import check (:func:`~uavswarm.sweep.upload.ship_plugins`) happen
+    before anything is written.
     ``out`` must not hold another sweep (:func:`check_sweep_dir`); ``force=False`` (the
     command line's default) also refuses a directory holding files that no sweep wrote."""
     out = Path(out)
@@ -160,6 +164,8 @@ def run_sweep(sweep: Sweep, out: str | Path, *, client: Any = None, scheduler: s
     with contextlib.ExitStack() as stack:
         if client is None and pending:  # nothing to run: no cluster either
             client = stack.enter_context(open_client(scheduler, workers, connect_timeout))
+        if pending and client.cluster is None:  # connected by address: ship the plug-ins
+            ship_plugins(client, loaded())
         out.mkdir(parents=True, exist_ok=True)
         stack.enter_context(lock_dir(out))
         write_manifest(out, sweep)

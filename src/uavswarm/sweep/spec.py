@@ -146,7 +146,8 @@ def _format_sweep_error(e: ValidationError, source: str) -> str:
     if err["type"] == "extra_forbidden":
         model: Any = SweepSpec
         for part in err["loc"][:-1]:
-            f = model.model_fields.get(str(part)) if isinstance(model, type) else None
+            is_model = isinstance(model, type) and issubclass(model, BaseModel)
+            f = model.model_fields.get(str(part)) if is_model else None
             model = f.annotation if f is not None else None
         if not (isinstance(model, type) and issubclass(model, BaseModel)):
             model = SweepSpec
@@ -275,7 +276,8 @@ def _base_data(spec: SweepSpec, source: str, base_dir: Path) -> tuple[dict[str, 
     if b.preset is not None:
         data, where = dict(PRESETS[b.preset]), f"preset {b.preset}"
     else:
-        p = Path(b.file) if Path(b.file).is_absolute() else base_dir / b.file  # type: ignore[arg-type]
+        file = Path(str(b.file))  # BaseSpec: a preset or a file
+        p = file if file.is_absolute() else base_dir / file
         try:
             data = read_toml(p, f"{source}: base.file {shorten(str(p))}")
         except ConfigError as e:
