@@ -1,0 +1,201 @@
+"""Plug-ins on an external Dask cluster (`dask scheduler` + two `dask worker` processes started
+in an empty directory, with an import path that does not hold the plug-ins): `uavswarm sweep
+--scheduler` ships them, Dask's own upload_file re-imports them without a registry error, and
+a worker that cannot import one stops the sweep with exit 2 naming it."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+import uuid
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import uavswarm
+from uavswarm import sweep as sw
+
+PY = sys.executable
+SRC = str(Path(uavswarm.__file__).resolve().parents[1])  # the package under test, nothing else
+REFUSE = "UAVSWARM_TEST_REFUSE_PLUGIN"
+
+# a single-file plug-in: a snapshot metric with a summary (a column of every case's results);
+# it refuses to import where REFUSE is set
+FILE_PLUGIN = f"""
+import os
+import numpy as np
+from uavswarm.metrics import metric_functions
+
+if os.environ.get({REFUSE!r}):
+    raise RuntimeError("this worker refuses the plug-in")
+
+@metric_functions.register("cluster_test_speed", of="v", summary="final_cluster_test_speed")
+def cluster_test_speed(v):
+    return np.mean(np.linalg.norm(v, axis=-1), axis=-1)
+"""
+# a package plug-in (a dotted module): a summary entry
+PACKAGE_INIT = '"""A plug-in package."""\n'
+PACKAGE_MODULE = """
+import numpy as np
+from uavswarm.sim.summary import register_summary
+
+@register_summary
+def cluster_test_peak(ctx):
+    return {"cluster_test_peak": np.nanmax(np.linalg.norm(ctx.v, axis=-1), axis=(-1, -2))}
+"""
+
+
+def wait_for(pred, timeout: float, what: str) -> None:
+    t0 = time.monotonic()
+    while not pred():
+        if time.monotonic() - t0 > timeout:
+            raise TimeoutError(f"timed out waiting for {what}")
+        time.sleep(0.1)
+
+
+@contextlib.contextmanager
+def external_cluster(tmp: Path, worker_env: list[dict[str, str]]) -> Iterator[dict[str, str]]:
+    """A scheduler and one worker per ``worker_env`` (its extra variables), all started in an
+    empty directory with ``PYTHONPATH`` = the package's source only; yields worker name ->
+    address ("w0", "w1", ...) and "scheduler" -> its address.  Killed on exit."""
+    run_dir = tmp / "cluster-cwd"
+    run_dir.mkdir()
+    sched_file = tmp / "s.json"
+    env = {**os.environ, **sw.THREAD_ENV, "PYTHONPATH": SRC}
+    env.pop(REFUSE, None)
+    log = open(tmp / "cluster.log", "w")
+    procs: list[subprocess.Popen] = []
+
+    def start(args: list[str], extra: dict[str, str]) -> None:
+        procs.append(subprocess.Popen([PY, "-m", *args], cwd=run_dir, env={**env, **extra},
+                                      stdout=log, stderr=log, start_new_session=True))
+
+    try:
+        start(["distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", "0",
+               "--scheduler-file", str(sched_file), "--no-dashboard"], {})
+        wait_for(lambda: sched_file.exists() and sched_file.stat().st_size > 0, 60,
+                 "the scheduler file")
+        time.sleep(0.2)
+        for i, extra in enumerate(worker_env):
+            start(["distributed.cli.dask_worker", "--scheduler-file", str(sched_file),
+                   "--nworkers", "1", "--nthreads", "1", "--no-dashboard",
+                   "--host", "127.0.0.1", "--name", f"w{i}"], extra)
+        from distributed import Client
+
+        address = json.loads(sched_file.read_text())["address"]
+        with Client(address, timeout=30) as c:
+            c.wait_for_workers(len(worker_env), timeout=60)
+            workers = c.scheduler_info()["workers"]
+        yield {"scheduler": address, **{w["name"]: a for a, w in workers.items()}}
+    finally:
+        for p in reversed(procs):
+            if p.poll() is None:
+                os.killpg(p.pid, signal.SIGTERM)
+        for p in procs:
+            try:
+                p.wait(10)
+            except subprocess.TimeoutExpired:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait(5)
+        log.close()
+
+
+@pytest.fixture
+def plugins(tmp_path: Path) -> dict[str, str]:
+    """A plug-in directory (not on any import path) with a single-file plug-in and a package
+    plug-in, under fresh names; returns their module names and the directory."""
+    tag = uuid.uuid4().hex[:8]
+    d = tmp_path / "user"
+    d.mkdir()
+    file_mod, pkg = f"cluster_plugin_{tag}", f"cluster_pkg_{tag}"
+    (d / f"{file_mod}.py").write_text(FILE_PLUGIN)
+    (d / pkg).mkdir()
+    (d / pkg / "__init__.py").write_text(PACKAGE_INIT)
+    (d / pkg / "summaries.py").write_text(PACKAGE_MODULE)
+    (d / pkg / "notes.txt").write_text("package data travels too\n")
+    return {"file": file_mod, "package": f"{pkg}.summaries", "dir": str(d)}
+
+
+def sweep_file(plugins: dict[str, str], seeds: int = 8) -> Path:
+    p = Path(plugins["dir"]) / "sweep.toml"
+    p.write_text(f"""
+name = "cluster-plugins"
+plugins = [{plugins["file"]!r}, {plugins["package"]!r}]
+seeds = {seeds}
+[base]
+preset = "paper-cluster"
+set = ["n_agents=5", "time.duration=2"]
+[grid]
+"field.schedule" = ["segmented", "fixed"]
+""")
+    return p
+
+
+def run_cli(plugins: dict[str, str], *args: str) -> subprocess.CompletedProcess:
+    """`uavswarm sweep ...` from the plug-in directory (the driver imports the plug-ins from
+    its current directory, as a user would)."""
+    env = {**os.environ, "PYTHONPATH": SRC}
+    env.pop(REFUSE, None)
+    return subprocess.run([PY, "-m", "uavswarm.cli", "sweep", *args], cwd=plugins["dir"],
+                          env=env, capture_output=True, text=True, timeout=300)
+
+
+def test_sweep_ships_file_and_package_plugins(tmp_path: Path, plugins) -> None:
+    f = sweep_file(plugins)
+    out = tmp_path / "out"
+    with external_cluster(tmp_path, [{}, {}]) as cluster:
+        r = run_cli(plugins, str(f), "--out", str(out), "--scheduler", cluster["scheduler"],
+                    "--no-progress")
+    assert r.returncode == 0, r.stdout + r.stderr
+    df = sw.load_results(out)
+    assert len(df) == 16 and set(df["status"]) == {"done"}, df[["status", "error"]]
+    assert df["metric.final_cluster_test_speed"].notna().all()
+    assert df["metric.cluster_test_peak"].notna().all()
+    assert (df["worker"] != "").all()
+    # nothing was written beside the user's files
+    assert sorted(p.name for p in Path(plugins["dir"]).iterdir()) == sorted(
+        [f"{plugins['file']}.py", plugins["package"].split(".")[0], "sweep.toml"])
+
+
+def test_upload_file_reimport_registers_again(tmp_path: Path, plugins) -> None:
+    """Dask's Client.upload_file imports the file and then reloads it: no "already registered"
+    on the workers, and uploading an edited copy replaces the entry."""
+    from distributed import Client
+
+    path = Path(plugins["dir"]) / f"{plugins['file']}.py"
+
+    def speed_scale() -> float:
+        from uavswarm.metrics import metric_functions
+
+        return float(metric_functions["cluster_test_speed"].fn(np.ones((2, 2))))
+
+    with external_cluster(tmp_path, [{}, {}]) as cluster, \
+            Client(cluster["scheduler"], timeout=30) as c:
+        c.upload_file(str(path))
+        assert list(c.run(speed_scale).values()) == pytest.approx([np.sqrt(2)] * 2)
+        path.write_text(FILE_PLUGIN.replace("np.mean(", "2 * np.mean("))
+        c.upload_file(str(path))
+        assert list(c.run(speed_scale).values()) == pytest.approx([2 * np.sqrt(2)] * 2)
+
+
+def test_worker_that_cannot_import_a_plugin_exit_2(tmp_path: Path, plugins) -> None:
+    f = sweep_file(plugins, seeds=2)
+    out = tmp_path / "out"
+    with external_cluster(tmp_path, [{}, {REFUSE: "1"}]) as cluster:
+        r = run_cli(plugins, str(f), "--out", str(out), "--scheduler", cluster["scheduler"],
+                    "--no-progress")
+    assert r.returncode == 2, r.stdout + r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1, r.stderr
+    line = lines[0]
+    assert "1 of 2 workers" in line and cluster["w1"] in line and cluster["w0"] not in line
+    assert plugins["file"] in line and "RuntimeError: this worker refuses the plug-in" in line
+    assert not out.exists()
+
