@@ -84,12 +84,12 @@ def test_import_again_after_removal_replaces(modules) -> None:
 def test_edited_module_reloads_new_code(modules) -> None:
     write(modules, "plugin", PLUGIN)
     mod = importlib.import_module(modules["plugin"])
-    write(modules, "plugin", PLUGIN.replace("return 1", "return 2").replace("Thing(1)",
-                                                                             "Thing(2)"))
+    write(modules, "plugin", PLUGIN.replace("return 1", "return 22").replace("Thing(1)",
+                                                                              "Thing(22)"))
     sys.modules.pop(modules["plugin"])
     mod = importlib.import_module(modules["plugin"])
     things = host(modules).things
-    assert things["f"]() == 2 and things["inst"].value == 2 and things["f"] is mod.f
+    assert things["f"]() == 22 and things["inst"].value == 22 and things["f"] is mod.f
 
 
 def test_another_function_under_a_taken_name_is_refused(modules) -> None:

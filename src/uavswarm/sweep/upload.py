@@ -108,10 +108,10 @@ def import_plugins(names: list[str], archives: dict[str, str], dask_worker: Any 
             if archive is not None and dask_worker is not None:
                 refresh(name, os.path.join(dask_worker.local_directory, archive))
             load_plugins([name])
-        except PluginError as e:
-            errors[name] = str(e)
+        except PluginError as e:  # the cause, without the advice meant for the driver
+            errors[name] = f"plugin {name!r}: {one_line(e.__cause__ or e)}"
         except Exception as e:  # a reload that raised
-            errors[name] = f"plugin {name!r} failed to import: {one_line(e)}"
+            errors[name] = f"plugin {name!r}: {one_line(e)}"
     return errors
 
 
@@ -139,7 +139,7 @@ def failure_line(results: dict[str, Any]) -> str:
     n_bad = sum(len(w) for w in by_error.values())
     parts = [f"{', '.join(ws)}: {text}" for text, ws in by_error.items()]
     return (f"plug-ins do not import on {n_bad} of {len(results)} workers: "
-            + " | ".join(parts) + " (install them on the workers, or make them importable)")
+            + " | ".join(parts) + "; install them there or make them importable")
 
 
 def ship_plugins(client: Any, names: list[str]) -> None:
@@ -163,4 +163,5 @@ def ship_plugins(client: Any, names: list[str]) -> None:
     results = client.run(import_plugins, names, archives, on_error="return")
     line = failure_line(results)
     if line:
-        raise SweepError(line + (f"; {upload_error}" if upload_error else ""))
+        cause = upload_error.partition(": ")[2]
+        raise SweepError(line + (f" ({upload_error})" if cause and cause not in line else ""))
