@@ -73,6 +73,21 @@ def test_reload_replaces_functions_classes_and_instances(modules) -> None:
     assert things.names() == ["f", "inst", "k"]
 
 
+def test_reload_of_a_module_aliasing_another_modules_objects(modules) -> None:
+    write(modules, "plugin", PLUGIN)
+    mod = importlib.import_module(modules["plugin"])
+    write(modules, "other", f"from {modules['plugin']} import f\n"
+                            'things.register("alias_f", f)\n'
+                            'things.register("alias_inst", things["inst"])\n')
+    other = importlib.import_module(modules["other"])
+    importlib.reload(other)  # the same objects, registered again by the re-executed module
+    things = host(modules).things
+    assert things["alias_f"] is mod.f and things["alias_inst"] is things["inst"]
+    # registered by yet another module: refused
+    with pytest.raises(ValueError, match="thing 'alias_f' is already registered"):
+        things.register("alias_f", mod.f)
+
+
 def test_import_again_after_removal_replaces(modules) -> None:
     write(modules, "plugin", PLUGIN)
     importlib.import_module(modules["plugin"])

@@ -74,13 +74,17 @@ class Registration:
 
     def renews(self, old: Registration) -> bool:
         """Whether this registration is ``old`` made again by a re-executed module: the same
-        origin, a new object (re-created by the re-execution), and for an instance, partial or
-        closure a new execution of the registering module (another ``__spec__``)."""
-        if self.origin != old.origin or self.obj is old.obj:
+        origin, and either a new object with the same qualified name (a top-level function or
+        class re-created by the re-execution) or a new execution (another ``__spec__``) of
+        the module that registered ``old`` (for an instance, a partial, a closure, or an object
+        that module registers but did not create)."""
+        if self.origin != old.origin:
             return False
-        if self.origin[0] == "def":
-            return True
-        return self.caller.spec is not None and self.caller.spec is not old.caller.spec
+        again = (self.caller.module == old.caller.module and self.caller.spec is not None
+                 and self.caller.spec is not old.caller.spec)
+        if self.obj is old.obj or self.origin[0] == "by":
+            return again
+        return True
 
 
 class Registry(Generic[T]):
@@ -93,10 +97,11 @@ class Registry(Generic[T]):
     * a top-level function or class with the same ``__module__`` and ``__qualname__`` as the
       registered one, but another object: the module was executed again and re-created it;
     * an instance (``Baseline(...)``, a ``Stage``), a ``partial`` or a closure of the same type
-      (or closure qualified name) registered by the same module, in a new execution of it.
+      (or closure qualified name) registered by the same module, in a new execution of it;
+    * the very object already registered (an alias of another module's entry), registered by
+      the same module in a new execution of it.
 
-    The very object already registered, registered again, is refused: that is a second call,
-    not a re-import (which re-creates its objects)."""
+    The very object registered again otherwise (a second call, not a re-import) is refused."""
 
     def __init__(self, kind: str, make: Callable[..., T] | None = None) -> None:
         self.kind = kind
