@@ -14,7 +14,6 @@ which imports a shipped plug-in and then reloads it), see :class:`Registry`."""
 from __future__ import annotations
 
 import inspect
-import sys
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from types import FrameType
@@ -38,7 +37,7 @@ class Caller:
 
 def calling_module() -> Caller:
     """The first frame outside this module: the module whose code registers an entry."""
-    frame: FrameType | None = sys._getframe(1)
+    frame: FrameType | None = inspect.currentframe()
     while frame is not None and frame.f_globals.get("__name__") == __name__:
         frame = frame.f_back
     if frame is None:  # pragma: no cover - always called from outside
