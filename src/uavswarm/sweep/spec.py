@@ -15,12 +15,12 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from uavswarm.config import (
     PRESETS,
     ConfigError,
-    Scenario,
     apply_overrides,
     build_scenario,
     first_error,
     parse_toml_text,
     read_toml,
+    scenario_model,
 )
 from uavswarm.config.guards import MAX_KEY_PARTS, InputError, read_text_file
 from uavswarm.errors import shorten
@@ -43,17 +43,10 @@ class SweepError(ConfigError):
 
 
 def package_version() -> str:
-    import uavswarm
+    """The installed uavswarm version (recorded with every sweep)."""
+    from uavswarm.version import __version__
 
-    v = getattr(uavswarm, "__version__", None)
-    if v is None:
-        from importlib.metadata import PackageNotFoundError, version
-
-        try:
-            v = version("uavswarm")
-        except PackageNotFoundError:  # pragma: no cover - source tree without metadata
-            v = "0+unknown"
-    return str(v)
+    return __version__
 
 
 # ------------------------------------------------------------------------------ sweep schema
@@ -174,7 +167,7 @@ def _check_key(key: str, source: str, where: str) -> list[str]:
                          "dotted parts")
     if path == ["seed"]:
         raise SweepError(f"{source}: {where} key 'seed': vary seeds with the top-level `seeds`")
-    model: Any = Scenario
+    model: Any = scenario_model()  # with the tables of the plug-in stages loaded
     for i, part in enumerate(path):
         if not (isinstance(model, type) and issubclass(model, BaseModel)):
             # a free-form dict (cruise.law_params, baseline.params): any sub-key
