@@ -56,6 +56,31 @@ def _collision_line(per_seed: list[dict[str, Any]], d_s: float) -> str | None:
 
 
 
+def _simulate_with_progress(cfg: Scenario, seed_list: list[int], quiet: bool,
+                            stream_to: Path | None) -> Any:
+    """``run_scenario`` under a rich progress bar on stderr (polled for SIGTERM)."""
+    from uavswarm.sim.mission import run_scenario
+
+    total = cfg.n_steps + 1
+    every = max(1, total // 200)
+    with Progress(TextColumn("[bold]{task.description}"), BarColumn(),
+                  TextColumn("{task.percentage:>5.1f}%"), TimeElapsedColumn(),
+                  TextColumn("eta"), TimeRemainingColumn(), console=err_console,
+                  disable=quiet, transient=False) as bar:
+        task = bar.add_task(escape(f"{cfg.name} ({cfg.stage}, N={cfg.n_agents}, "
+                                   f"{len(seed_list)} seed{'s' * (len(seed_list) > 1)})"),
+                            total=total)
+
+        def progress(k: int) -> None:
+            check_terminated()
+            if k % every == 0 or k == total - 1:
+                bar.update(task, completed=k + 1)
+
+        # a diverging loop is caught by the engine (non-finite state), not by warnings
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            return run_scenario(cfg, seed_list, progress=progress, stream_to=stream_to)
+
+
 def run(
     file: Annotated[Path | None, typer.Argument(help="scenario TOML file")] = None,
     preset: Annotated[str | None, typer.Option(help="preset name (see `uavswarm presets`)")]
@@ -84,7 +109,6 @@ def run(
     """Run a scenario; write trajectory, metrics.json, config.toml and plots into --out."""
     from uavswarm.io.outdir import check_out_text, claim
     from uavswarm.sim.engine import SimulationError
-    from uavswarm.sim.mission import run_scenario
 
     if file is None and preset is None:
         fail("give a scenario FILE or --preset NAME (see `uavswarm presets`)")
@@ -100,26 +124,9 @@ def run(
     target = claim(out_path, force=force)
     staging = target.staging
     assert staging is not None
-    total = cfg.n_steps + 1
-    every = max(1, total // 200)
     try:
-        with Progress(TextColumn("[bold]{task.description}"), BarColumn(),
-                      TextColumn("{task.percentage:>5.1f}%"), TimeElapsedColumn(),
-                      TextColumn("eta"), TimeRemainingColumn(), console=err_console,
-                      disable=quiet, transient=False) as bar:
-            task = bar.add_task(escape(f"{cfg.name} ({cfg.stage}, N={cfg.n_agents}, "
-                                       f"{len(seed_list)} seed{'s' * (len(seed_list) > 1)})"),
-                                total=total)
-
-            def progress(k: int) -> None:
-                check_terminated()
-                if k % every == 0 or k == total - 1:
-                    bar.update(task, completed=k + 1)
-
-            # a diverging loop is caught by the engine (non-finite state), not by warnings
-            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-                result = run_scenario(cfg, seed_list, progress=progress,
-                                      stream_to=staging / ".record.zarr" if stream else None)
+        result = _simulate_with_progress(cfg, seed_list, quiet,
+                                         staging / ".record.zarr" if stream else None)
         body, per_seed = _write_results(cfg, result, seed_list, staging, want_traj, stream,
                                         plots if plots is not None else cfg.output.plots,
                                         report, out_path)

@@ -211,6 +211,117 @@ def gust_edit(g: Gust) -> Edit:
                 dv=None if g.dv is None else np.asarray(g.dv, dtype=float), agents=g.agents)
 
 
+@dataclass
+class Safety:
+    """What a run tracks at every control sample: the smallest pair distance ``(B, T)``, the
+    samples below ``d_s`` and the first such time per member, and the members whose state went
+    non-finite (frozen from then on) with the time and the reason."""
+
+    dmin: Array
+    viol: Array
+    first_viol: Array
+    failed: Array
+    failure_time: Array
+    failure_reason: list[str]
+
+    @classmethod
+    def empty(cls, b: int, n_samples: int) -> Safety:
+        return cls(np.empty((b, n_samples)), np.zeros(b, dtype=int), np.full(b, np.nan),
+                   np.zeros(b, dtype=bool), np.full(b, np.nan), [""] * b)
+
+    def sample(self, k: int, t: float, dm: Array, d_s: float) -> None:
+        """Record the sample ``k``'s smallest distances ``dm (B,)``."""
+        self.dmin[:, k] = dm
+        bad = dm < d_s
+        self.viol += bad
+        self.first_viol = np.where(bad & np.isnan(self.first_viol), t, self.first_viol)
+
+    def freeze_failed(self, x: Array, x_next: Array, t_next: float) -> Array:
+        """``x_next`` with every failed member kept at its last finite state ``x``; raises
+        :class:`SimulationError` when every member has failed."""
+        if not np.isfinite(x_next).all():  # rare: find the members that just failed
+            finite = np.isfinite(x_next).all(axis=-1)  # (B, N)
+            newly = ~finite.all(axis=-1) & ~self.failed
+            for bb in np.flatnonzero(newly):
+                uavs = np.flatnonzero(~finite[bb])
+                self.failure_time[bb] = t_next
+                self.failure_reason[bb] = (f"non-finite state at t = {t_next:.3f} s (UAV(s) "
+                                           f"{uavs[:5].tolist()}): the closed loop diverged")
+            self.failed |= newly
+        if self.failed.any():
+            if self.failed.all():
+                first = int(np.nanargmin(self.failure_time))
+                raise SimulationError(
+                    f"every batch member diverged (first, member {first}: "
+                    f"{self.failure_reason[first]}); lower the gains or Tc, or raise n_sub")
+            x_next[self.failed] = x[self.failed]
+        return x_next
+
+    def events(self) -> dict[str, Any]:
+        return {"violation_samples": self.viol, "first_violation_time": self.first_viol,
+                "failed": self.failed, "failure_time": self.failure_time,
+                "failure_reason": self.failure_reason}
+
+
+@dataclass
+class Inputs:
+    """The disturbance of a run in the plant's channels: the constant part ``(B, N, n_d)``,
+    the input-noise standard deviations ``(n_d,)``, the position noise and the streams."""
+
+    d_const: Array
+    noise_std: Array
+    position_noise_std: float
+    rngs: Sequence[np.random.Generator]
+
+    @classmethod
+    def of(cls, plant: Plant, disturbance: Disturbance, b: int, n: int,
+           rngs: Sequence[np.random.Generator]) -> Inputs:
+        n_d = plant.n_d
+        wind = np.zeros(n_d) if disturbance.wind is None else np.asarray(disturbance.wind,
+                                                                          float)
+        noise_std = np.broadcast_to(np.asarray(disturbance.input_noise_std, float), (n_d,))
+        return cls(np.ascontiguousarray(np.broadcast_to(wind, (b, n, n_d))), noise_std,
+                   disturbance.position_noise_std, rngs)
+
+    def measured(self, plant: Plant, x: Array) -> Array:
+        """The state the controllers read: ``x`` with seeded position noise, if any."""
+        if self.position_noise_std <= 0:
+            return x
+        n = x.shape[1]
+        noise = np.stack([r.standard_normal((n, plant.dim)) for r in self.rngs])
+        x_meas = x.copy()
+        x_meas[..., plant.position_cols] += self.position_noise_std * noise
+        return x_meas
+
+    def drawn(self, fstate: F.FaultState | None) -> Array:
+        """This period's disturbance ``d``: constant + seeded input noise, none on a stopped
+        UAV."""
+        d = self.d_const
+        if np.any(self.noise_std > 0):
+            n, n_d = d.shape[1:]
+            noise = np.stack([r.standard_normal((n, n_d)) for r in self.rngs])
+            d = d + self.noise_std * noise
+        if fstate is not None and (fstate.status >= F.OBSTACLE).any():
+            d = np.where((fstate.status >= F.OBSTACLE)[..., None], 0.0, d)  # stopped: no drift
+        return d
+
+
+def sensed_step(step: StepFn, plant: Plant, ctrl_state: dict, t: float, x_meas: Array,
+                sensing: SensingModel, buffer: Any, fstate: F.FaultState | None,
+                sensing_rngs: Sequence[np.random.Generator]) -> tuple[Any, dict, dict, Any]:
+    """One controller call through the sensing model: the view of the measured state, the
+    step, and the recorded sizes of the sensing graph's components."""
+    b, n, _ = x_meas.shape
+    vel = (plant.velocities(x_meas) if plant.velocity_cols is not None
+           else np.zeros((b, n, plant.dim)))
+    view, buffer = observe(sensing, buffer, plant.positions(x_meas), vel,
+                           None if fstate is None else fstate.present, sensing_rngs)
+    u, ctrl_state, sig = step(ctrl_state, t, x_meas, view)
+    sig = {**sig, "sensing_components": view_components(
+        view.seen, None if fstate is None else fstate.member)}
+    return u, ctrl_state, sig, buffer
+
+
 def simulate(plant: Plant, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: float,
              n_steps: int, rngs: Sequence[np.random.Generator], disturbance: Disturbance,
              min_distance: Callable[[Array], Array], d_s: float, record_every: int = 1,
@@ -237,26 +348,15 @@ def simulate(plant: Plant, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: flo
     if disturbance.is_random and len(rngs) != b:
         raise ValueError(f"the disturbance has noise, so simulate needs one random stream per "
                          f"batch member: got {len(rngs)} for {b}")
-    dim = plant.dim
-    pos = plant.position_cols
     x = np.array(x0, dtype=float)
-    n_d = plant.n_d
-    wind = np.zeros(n_d) if disturbance.wind is None else np.asarray(disturbance.wind, float)
-    noise_std = np.broadcast_to(np.asarray(disturbance.input_noise_std, float), (n_d,))
-    d_const = np.ascontiguousarray(np.broadcast_to(wind, (b, n, n_d)))
+    inputs = Inputs.of(plant, disturbance, b, n, rngs)
     gusts = sorted(disturbance.gusts, key=lambda g: g.t)
-    gi = 0
+    gi = fi = 0
     n_records = len(range(0, n_steps + 1, record_every)) + (n_steps % record_every != 0)
     recorder = MemoryRecorder(n_records) if recorder is None else recorder
-    dmin = np.empty((b, n_steps + 1))
-    viol = np.zeros(b, dtype=int)
-    first_viol = np.full(b, np.nan)
-    failed = np.zeros(b, dtype=bool)
-    any_failed = False
-    failure_time = np.full(b, np.nan)
-    failure_reason = [""] * b
+    safety = Safety.empty(b, n_steps + 1)
     fstate = None if faults is None else F.initial_fault_state(b, n)
-    fi = 0
+    events = list(faults or ())
     buffer = None
     for k in range(n_steps + 1):
         t = k * Tc
@@ -265,75 +365,31 @@ def simulate(plant: Plant, step: StepFn, ctrl_state: dict, x0: Array, *, Tc: flo
             gi += 1
         if pre_sample is not None:
             x, ctrl_state = pre_sample(k, t, x, ctrl_state)
-        while fstate is not None and fi < len(faults) and faults[fi].t <= t + 1e-12:
-            fstate, stopped = F.apply_event(fstate, faults[fi])
+        while fstate is not None and fi < len(events) and events[fi].t <= t + 1e-12:
+            fstate, stopped = F.apply_event(fstate, events[fi])
             x = F.stop_edit(plant, x, stopped)
             fi += 1
-        x_meas = x
-        if disturbance.position_noise_std > 0:
-            noise = np.stack([r.standard_normal((n, dim)) for r in rngs])
-            x_meas = x.copy()
-            x_meas[..., pos] += disturbance.position_noise_std * noise
+        x_meas = inputs.measured(plant, x)
         if sensing is None:
             u, ctrl_state, sig = step(ctrl_state, t, x_meas)
         else:
-            vel = (plant.velocities(x_meas) if plant.velocity_cols is not None
-                   else np.zeros((b, n, dim)))
-            view, buffer = observe(sensing, buffer, plant.positions(x_meas), vel,
-                                   None if fstate is None else fstate.present, sensing_rngs)
-            u, ctrl_state, sig = step(ctrl_state, t, x_meas, view)
-            sig = {**sig, "sensing_components": view_components(
-                view.seen, None if fstate is None else fstate.member)}
+            u, ctrl_state, sig, buffer = sensed_step(step, plant, ctrl_state, t, x_meas,
+                                                     sensing, buffer, fstate, sensing_rngs)
         if fstate is None:
             dm = min_distance(plant.positions(x))
         else:
             u = plant.actuate(u, F.command_gain(fstate), fstate.limit)
             sig = {**sig, "uav_status": fstate.status.copy()}
             dm = F.present_min_distance(plant.positions(x), fstate.present, min_distance)
-        dmin[:, k] = dm
-        bad = dm < d_s
-        viol += bad
-        first_viol = np.where(bad & np.isnan(first_viol), t, first_viol)
+        safety.sample(k, t, dm, d_s)
         if k % record_every == 0 or k == n_steps:
             recorder.append(t, x, {**sig, **plant.record_extras(x, u)} if plant.extras else sig)
         if progress is not None:
             progress(k)
         if k == n_steps:
             break
-        d = d_const
-        if np.any(noise_std > 0):
-            noise = np.stack([r.standard_normal((n, n_d)) for r in rngs])
-            d = d + noise_std * noise
-        if fstate is not None and (fstate.status >= F.OBSTACLE).any():
-            d = np.where((fstate.status >= F.OBSTACLE)[..., None], 0.0, d)  # stopped: no drift
-        x_next = plant.advance(x, u, d, Tc)
-        if not np.isfinite(x_next).all():  # rare: find the members that just failed
-            finite = np.isfinite(x_next).all(axis=-1)  # (B, N)
-            newly = ~finite.all(axis=-1) & ~failed
-            for bb in np.flatnonzero(newly):
-                uavs = np.flatnonzero(~finite[bb])
-                failure_time[bb] = t + Tc
-                failure_reason[bb] = (f"non-finite state at t = {t + Tc:.3f} s (UAV(s) "
-                                      f"{uavs[:5].tolist()}): the closed loop diverged")
-            failed |= newly
-            any_failed = True
-        if any_failed:
-            if failed.all():
-                first = int(np.nanargmin(failure_time))
-                raise SimulationError(
-                    f"every batch member diverged (first, member {first}: "
-                    f"{failure_reason[first]}); lower the gains or Tc, or raise n_sub")
-            x_next[failed] = x[failed]  # a failed member stays frozen at its last finite state
-        x = x_next
+        x = safety.freeze_failed(x, plant.advance(x, u, inputs.drawn(fstate), Tc), t + Tc)
     rec_t, rec_x, rec_sig = recorder.close()
-    return SimResult(
-        t=rec_t,
-        x=rec_x,
-        signals=rec_sig,
-        min_distance=dmin,
-        t_samples=np.arange(n_steps + 1) * Tc,
-        events={"violation_samples": viol, "first_violation_time": first_viol,
-                "failed": failed, "failure_time": failure_time,
-                "failure_reason": failure_reason},
-        stream=recorder.path if isinstance(recorder, StreamRecorder) else None,
-    )
+    return SimResult(t=rec_t, x=rec_x, signals=rec_sig, min_distance=safety.dmin,
+                     t_samples=np.arange(n_steps + 1) * Tc, events=safety.events(),
+                     stream=recorder.path if isinstance(recorder, StreamRecorder) else None)
