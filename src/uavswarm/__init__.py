@@ -12,10 +12,9 @@ The public API is this package: a script and a plug-in import from ``uavswarm`` 
     rows = us.summarize(run)          # one dict of metrics per seed
     ds = us.to_dataset(run)           # the record as an xarray Dataset
 
-Extension points (each a :class:`Registry`; ``register(name, obj, **options)``):
-``reaching_laws``, ``schedules``, ``backends``, ``plants``, ``stages``, ``baselines``,
-``metric_functions``, ``summary_entries`` (:func:`register_summary`), ``reward_terms`` and the
-``compare`` registries (``compare_methods``, ``compare_metrics``, ``compare_scenarios``).
+Extension points: :mod:`uavswarm.registries` holds every registry (``us.registries.plants``,
+``.stages``, ``.reaching_laws``, ``.baselines``, ``.metric_functions``, ``.compare_methods``,
+...; each ``register(name, obj, **options)``); :func:`register_summary` adds a summary entry.
 Base classes and protocols: :class:`Plant`, :class:`PlantBase`, :class:`PlantEntry`,
 :class:`Edit`; :class:`Controller`, :class:`ControllerBase`, :class:`StageContext`,
 :class:`Stage`, :class:`Mission`; :class:`Baseline`, :class:`BaselineParams`,
@@ -44,15 +43,8 @@ _WHERE: dict[str, str] = {
     "plant_of": "uavswarm.sim.mission", "controller_of": "uavswarm.sim.mission",
     "summarize": "uavswarm.sim.summary", "aggregate": "uavswarm.sim.summary",
     "to_dataset": "uavswarm.io.trajectory", "open_trajectory": "uavswarm.io.trajectory",
-    # registries
-    "Registry": "uavswarm.registry",
-    "reaching_laws": "uavswarm.reaching", "schedules": "uavswarm.fields",
-    "backends": "uavswarm.pairs", "plants": "uavswarm.plants", "stages": "uavswarm.stages",
-    "baselines": "uavswarm.control.baselines", "metric_functions": "uavswarm.metrics",
-    "summary_entries": "uavswarm.sim.summary", "register_summary": "uavswarm.sim.summary",
-    "reward_terms": "uavswarm.rewards",
-    "compare_methods": "uavswarm.studies.compare", "compare_metrics": "uavswarm.studies.compare",
-    "compare_scenarios": "uavswarm.studies.compare",
+    # registries: uavswarm.registries.<name> (the names plants/stages are modules here)
+    "Registry": "uavswarm.registry", "register_summary": "uavswarm.sim.summary",
     # base classes and protocols
     "Plant": "uavswarm.plants", "PlantBase": "uavswarm.plants", "PlantEntry": "uavswarm.plants",
     "Edit": "uavswarm.plants", "DoubleIntegrator": "uavswarm.plants",
@@ -96,33 +88,24 @@ __all__ = [
     "aggregate",
     "apply_overrides",
     "attraction",
-    "backends",
-    "baselines",
     "build_scenario",
-    "compare_methods",
-    "compare_metrics",
-    "compare_scenarios",
     "controller_of",
     "load_plugins",
     "load_scenario",
-    "metric_functions",
     "open_trajectory",
     "plant_of",
-    "plants",
-    "reaching_laws",
     "register_summary",
-    "reward_terms",
+    "registries",
     "run_scenario",
     "scenario_model",
-    "schedules",
-    "stages",
     "summarize",
-    "summary_entries",
     "to_dataset",
 ]
 
 
 def __getattr__(name: str) -> Any:
+    if name == "registries":
+        return import_module("uavswarm.registries")
     where = _WHERE.get(name)
     if where is None:
         raise AttributeError(f"module 'uavswarm' has no attribute {name!r}")
@@ -146,12 +129,12 @@ if TYPE_CHECKING:  # what a type checker and an IDE see
     from uavswarm.config.plugins import PluginError, load_plugins
     from uavswarm.control.apf import ApfController
     from uavswarm.control.base import Controller, ControllerBase, StageContext
-    from uavswarm.control.baselines import Baseline, BaselineParams, baselines
+    from uavswarm.control.baselines import Baseline, BaselineParams
     from uavswarm.errors import ConfigError
-    from uavswarm.fields import attraction, schedules
+    from uavswarm.fields import attraction
     from uavswarm.io.trajectory import open_trajectory, to_dataset
-    from uavswarm.metrics import Metric, metric_functions
-    from uavswarm.pairs import PairField, backends
+    from uavswarm.metrics import Metric
+    from uavswarm.pairs import PairField
     from uavswarm.plants import (
         DoubleIntegrator,
         Edit,
@@ -160,17 +143,13 @@ if TYPE_CHECKING:  # what a type checker and an IDE see
         PlantBase,
         PlantEntry,
         Unicycle,
-        plants,
     )
-    from uavswarm.reaching import LawParams, reaching_laws
+    from uavswarm.reaching import LawParams
     from uavswarm.registry import Registry
-    from uavswarm.rewards import reward_terms
     from uavswarm.sim.mission import Run, controller_of, plant_of, run_scenario
     from uavswarm.sim.summary import (
         Context,
         aggregate,
         register_summary,
-        summary_entries,
     )
-    from uavswarm.stages import Mission, Stage, stages
-    from uavswarm.studies.compare import compare_methods, compare_metrics, compare_scenarios
+    from uavswarm.stages import Mission, Stage
