@@ -13,6 +13,7 @@ from typer.testing import CliRunner
 
 from uavswarm.cli.compare import compare_cmd
 from uavswarm.config import ConfigError
+from uavswarm.errors import MAX_LINE
 from uavswarm.studies import compare as C
 
 
@@ -56,6 +57,13 @@ def test_every_pair_resolves_to_its_config_and_the_sweep_round_trips() -> None:
         "smc_clrco", "smc_exponential", "smc_sat", "smc_super_twisting"}
 
 
+def test_the_former_fixed_tables_read_the_registries() -> None:
+    assert C.METHODS == C.method_table() and "paper" in C.METHODS
+    assert C.SCENARIOS == C.scenario_table()
+    assert C.METRICS[0] == ("final_C_bar", "C̄ = 1/mean d_ij (final)", "1/m", "high")
+    assert C.METRIC_KEYS == list(C.metric_table()) and len(C.METRIC_KEYS) == 24
+
+
 def test_failure_reasons() -> None:
     ok = {"status": "done", "metric.collision_samples": 0.0, "metric.time_to_cluster": 3.0,
           "metric.groups": 1.0, "metric.cruise_reaching_time": 1.0}
@@ -74,7 +82,7 @@ def test_winners_skip_failing_methods_and_mark_ties() -> None:
     rows = []
     for m, mean, status in (("paper", 0.2, "PASS"), ("boids", 0.3, "FAIL"), ("apf", 0.1, "PASS"),
                             ("olfati_saber_2", 0.2, "PASS")):
-        for key, *_ in C.METRICS:
+        for key in C.metric_table():
             rows.append({"scenario": "mission", "method": m, "metric": key, "n": 5, "seeds": 5,
                          "mean": mean, "ci95_lo": mean - 0.01, "ci95_hi": mean + 0.01,
                          "status": status})
@@ -116,6 +124,16 @@ def test_out_is_a_file(tmp_path) -> None:
     assert f.read_text() == "x"
 
 
+def test_unknown_name_lists_what_fits_closest_first() -> None:
+    assert C.unknown_name("--methods", "x", ["a", "b"], "method") == (
+        "--methods 'x': unknown method; allowed: a, b")
+    many = [f"metric_number_{i:02d}" for i in range(40)] + ["final_spread"]
+    msg = C.unknown_name("--metrics", "final_sprad", many, "metric")
+    assert len(msg) <= MAX_LINE and msg.startswith(
+        "--metrics 'final_sprad': unknown metric; allowed: final_spread, ")
+    assert msg.endswith(", … (41 in all: uavswarm compare --list)")
+
+
 def test_select_raises_config_error() -> None:
     with pytest.raises(ConfigError):
         C.select(["paper"], ["nope"], 1)
@@ -135,7 +153,7 @@ def test_tiny_compare_end_to_end_reports_failure_and_never_drops(tmp_path) -> No
     # every method, every metric, present (none dropped)
     assert set(tab["method"]) == {"paper", "olfati_saber_1", "olfati_saber_2"}
     for m in ("paper", "olfati_saber_1", "olfati_saber_2"):
-        assert set(tab[tab["method"] == m]["metric"]) == set(C.METRIC_KEYS)
+        assert set(tab[tab["method"] == m]["metric"]) == set(C.metric_table())
     st = tab.groupby("method")["status"].first()
     # Algorithm 1 has no γ-agent: it never reaches p_O and breaks up (Olfati-Saber's
     # "regular fragmentation"); it is reported as FAIL with its reasons, not dropped

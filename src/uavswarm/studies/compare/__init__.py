@@ -60,6 +60,7 @@ from uavswarm.studies.compare.selection import (
     metric_table,
     scenario_table,
     select,
+    unknown_name,
 )
 
 __all__ = [
@@ -69,7 +70,7 @@ __all__ = [
     "compare_methods", "compare_metrics", "compare_scenarios", "convergence_radius",
     "failure_reasons", "markdown", "method_table", "metric_table", "plots", "report_markdown",
     "run_compare", "scenario_table", "select", "summary_metric", "summary_table", "sweep_toml",
-    "traj_extras", "winner_summary", "winners",
+    "traj_extras", "unknown_name", "winner_summary", "winners",
 ]
 
 

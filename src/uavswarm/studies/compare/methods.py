@@ -8,7 +8,8 @@ clustering stage alone), the classical baselines of :mod:`uavswarm.control.basel
 tuned defaults (plus APF and Olfati-Saber's Algorithm 2 with the vehicle's limit
 ``|a| ≤ 5 m/s²``), and the cruise reaching laws of the desired-position SMC.  Every baseline of
 :data:`uavswarm.control.baselines.baselines` that has no entry here (a plug-in's) is a method
-too, :func:`baseline_method` of its name (see :func:`uavswarm.studies.compare.selection.method_table`).
+too, :func:`baseline_method` of its name (see
+:func:`uavswarm.studies.compare.selection.method_table`).
 A plug-in adds its own with ``compare_methods.register("key", Method("key", ...))``.
 """
 
@@ -19,8 +20,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from uavswarm.config import deep_update
-from uavswarm.studies.compare.scenarios import CompareScenario
 from uavswarm.registry import Registry
+from uavswarm.studies.compare.scenarios import CompareScenario
 
 __all__ = ["A_MAX", "WHOLE", "Method", "baseline_method", "baseline_update", "compare_methods"]
 

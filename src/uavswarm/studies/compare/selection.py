@@ -12,16 +12,19 @@ when compare runs, after the plug-ins are loaded) and the validated :class:`Sele
 
 from __future__ import annotations
 
+import difflib
 from dataclasses import dataclass
 
 from uavswarm.config import ConfigError
 from uavswarm.control.baselines import baselines
+from uavswarm.errors import MAX_LINE
 from uavswarm.metrics import metric_functions
 from uavswarm.studies.compare.methods import Method, baseline_method, compare_methods
 from uavswarm.studies.compare.metrics import CompareMetric, compare_metrics, summary_metric
 from uavswarm.studies.compare.scenarios import CompareScenario, compare_scenarios
 
-__all__ = ["Selection", "catalogue", "method_table", "metric_table", "scenario_table", "select"]
+__all__ = ["Selection", "catalogue", "method_table", "metric_table", "scenario_table", "select",
+           "unknown_name"]
 
 
 def method_table() -> dict[str, Method]:
@@ -74,6 +77,25 @@ class Selection:
         return [table[k] for k in self.metrics]
 
 
+def unknown_name(option: str, value: str, allowed: list[str], what: str) -> str:
+    """The one-line message for an unknown ``value`` of ``option``: the allowed names, the
+    closest first; when they do not all fit in :data:`~uavswarm.errors.MAX_LINE` characters, as
+    many as fit and how many there are in all (``--list`` shows every one)."""
+    head = f"{option} {value!r}: unknown {what}; allowed: "
+    full = head + ", ".join(allowed)
+    if len(full) <= MAX_LINE:
+        return full
+    close = difflib.get_close_matches(value, allowed, n=5, cutoff=0.5)
+    ordered = close + [a for a in allowed if a not in close]
+    tail = f", … ({len(allowed)} in all: uavswarm compare --list)"
+    shown: list[str] = []
+    for name in ordered:
+        if len(head) + len(", ".join([*shown, name])) + len(tail) > MAX_LINE:
+            break
+        shown.append(name)
+    return head + ", ".join(shown) + tail
+
+
 def _pick(given: list[str] | None, table: dict[str, object], option: str, what: str
           ) -> list[str]:
     """``given`` without repeats (``None`` or empty: all of ``table``), each a key of ``table``;
@@ -81,7 +103,7 @@ def _pick(given: list[str] | None, table: dict[str, object], option: str, what: 
     keys = list(dict.fromkeys(given)) if given else list(table)
     for k in keys:
         if k not in table:
-            raise ConfigError(f"{option} {k!r}: unknown {what}; allowed: {', '.join(table)}")
+            raise ConfigError(unknown_name(option, k, list(table), what))
     return keys
 
 
