@@ -22,7 +22,7 @@ UAVs move more".  Method choices here are *ours*.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from scipy.linalg import expm
@@ -33,8 +33,8 @@ from uavswarm.config import Scenario
 from uavswarm.control.apf import ApfController
 from uavswarm.fields import PiecewiseAffine, make_schedule, pair_geometry
 from uavswarm.pairs import PairField
-from uavswarm.plants import DoubleIntegrator
-from uavswarm.sim.engine import Disturbance, simulate
+from uavswarm.plants import DoubleIntegrator, Plant
+from uavswarm.sim.engine import Disturbance, SimResult, simulate
 from uavswarm.sim.mission import spaced_uniform
 
 Array = np.ndarray
@@ -199,6 +199,10 @@ def amplitudes(traj: Array, p_star: Array) -> dict[str, Array]:
             "final": mag[-1]}
 
 
+MEASURES = ("rms", "peak", "ptp", "osc", "final")
+"""The amplitude measures of :func:`amplitudes`."""
+
+
 def kick_experiment(schedule_name: str, seeds: list[int] | range, *,
                     params: dict | None = None, kick: str = "velocity", kick_std: float = 0.02,
                     duration: float = 60.0, Tc: float = 0.05, n_sub: int = 4,
@@ -234,6 +238,50 @@ def kick_experiment(schedule_name: str, seeds: list[int] | range, *,
     if m != 1.0:
         raise ValueError("the engine's APF controller assumes unit mass")
     n = prm["n_agents"]
+    eqs, shared, p_star, x0 = kicked_starts(prm, sch, seeds, kick, kick_std, equilibrium_seed)
+    n_steps = round(duration / Tc)
+    res = _simulate_kicks(prm, sch, x0, seeds, Tc=Tc, n_sub=n_sub, n_steps=n_steps)
+    t = res.t
+    lo, hi = window if window is not None else (0.0, duration)
+    sel = (t >= lo - 1e-9) & (t <= hi + 1e-9)
+    out = _kick_record(prm, seeds, kick, kick_std, duration, (lo, hi), Tc, n_sub,
+                       equilibrium_seed, eqs, res)
+    expd = np.full(n, np.nan)
+    for b in range(len(seeds)):
+        traj = derotate(res.x[b, :, :, :2], p_star[b], p_o)[sel]
+        amp = amplitudes(traj, p_star[b])
+        radius = np.linalg.norm(p_star[b] - p_o, axis=-1)
+        out["radius"].append(radius)
+        for k in MEASURES:
+            out["amp"][k].append(amp[k])
+            out["rho"][k].append(_spearman(radius, amp[k])[0])
+            out["ratio"][k].append(outer_inner_ratio(radius, amp[k]))
+        if eqs[b].is_minimum and (shared is None or b == 0):  # a shared one: computed once
+            expd = st.expected_kick_amplitude(p_star[b], p_o, k_a, sch, c, t[sel], kick, m)
+        elif not eqs[b].is_minimum:
+            expd = np.full(n, np.nan)
+        out["expected"].append(expd)
+        out["rho_expected"].append(_spearman(radius, expd)[0])
+        out["ratio_expected"].append(outer_inner_ratio(radius, expd))
+        if linear_check:
+            a = st.linearize(p_star[b], p_o, k_a, sch, c, m)
+            lin_amp = linear_kick_rms(a, x0[b], p_star[b], p_o, t, sel, Tc, n_steps)
+            out["linear_rms"].append(lin_amp)
+            out["linear_rel_err"].append(float(np.max(np.abs(lin_amp - amp["rms"]))
+                                               / np.max(amp["rms"])))
+    _summarise_kicks(out, shared is not None)
+    return out
+
+
+def kicked_starts(prm: dict[str, Any], sch: PiecewiseAffine, seeds: list[int], kick: str,
+                  kick_std: float, equilibrium_seed: int | None
+                  ) -> tuple[list[st.Equilibrium], st.Equilibrium | None, Array, Array]:
+    """The kicked starts of :func:`kick_experiment`: per seed ``s`` the equilibrium (settled
+    from the start drawn with the first child of ``SeedSequence(s)``, or the one ``shared``
+    equilibrium of ``equilibrium_seed``) and an i.i.d. normal kick ``kick_std · N(0, 1)`` per
+    UAV and axis (second child) added to the velocity or the position.  Returns the equilibria,
+    the shared one (or ``None``), ``p* (B, N, 2)`` and ``x0 = [p* (+ kick), 0 (+ kick)]``."""
+    n = prm["n_agents"]
     eqs, kicks = [], []
     shared = None
     if equilibrium_seed is not None:
@@ -251,80 +299,85 @@ def kick_experiment(schedule_name: str, seeds: list[int] | range, *,
         x0[..., 2:] += kk
     else:
         x0[..., :2] += kk
+    return eqs, shared, p_star, x0
+
+
+def _simulate_kicks(prm: dict[str, Any], sch: PiecewiseAffine, x0: Array, seeds: list[int], *,
+                    Tc: float, n_sub: int, n_steps: int) -> SimResult:
+    """The kicked batch on the engine: double integrators under the APF controller of Eq. (6)
+    (all pairs), sampled every ``Tc`` with ``n_sub`` RK4 substeps, no disturbance."""
+    p_o = np.asarray(prm["p_o"], dtype=float)
     field = PairField(sch, backend="allpairs")
-    ctrl = ApfController(field, p_o, k_a, c)
-    n_steps = round(duration / Tc)
-    res = simulate(DoubleIntegrator(2, n_sub=n_sub),
-                   lambda cs, t, x: ctrl.step(cs, t, x[..., :2], x[..., 2:]), {}, x0,
-                   Tc=Tc, n_steps=n_steps,
-                   rngs=[np.random.default_rng(s) for s in seeds], disturbance=Disturbance(),
-                   min_distance=field.min_distance, d_s=prm["d_s"])
-    t = res.t
-    lo, hi = window if window is not None else (0.0, duration)
-    sel = (t >= lo - 1e-9) & (t <= hi + 1e-9)
-    measures = ("rms", "peak", "ptp", "osc", "final")
-    out: dict[str, Any] = {"schedule": prm["schedule"], "seeds": seeds, "kick": kick,
-                           "kick_std": kick_std, "duration": duration, "window": (lo, hi),
-                           "Tc": Tc, "n_sub": n_sub,
-                           "params": {k: v for k, v in prm.items() if k != "table"},
-                           "radius": [], "amp": {k: [] for k in measures},
-                           "rho": {k: [] for k in measures}, "ratio": {k: [] for k in measures},
-                           "linear_rms": [], "linear_rel_err": [], "expected": [],
-                           "rho_expected": [], "ratio_expected": [],
-                           "equilibrium_seed": equilibrium_seed,
-                           "equilibrium_residual": [e.residual for e in eqs],
-                           "equilibrium_is_minimum": [e.is_minimum for e in eqs],
-                           "edge_clearance": [e.edge_clearance for e in eqs],
-                           "min_distance": float(np.min(res.min_distance)),
-                           "safety_violations": int(np.sum(res.events["violation_samples"]))}
-    for b in range(len(seeds)):
-        traj = derotate(res.x[b, :, :, :2], p_star[b], p_o)[sel]
-        amp = amplitudes(traj, p_star[b])
-        radius = np.linalg.norm(p_star[b] - p_o, axis=-1)
-        out["radius"].append(radius)
-        for k in measures:
-            out["amp"][k].append(amp[k])
-            out["rho"][k].append(_spearman(radius, amp[k])[0])
-            out["ratio"][k].append(outer_inner_ratio(radius, amp[k]))
-        if eqs[b].is_minimum and (shared is None or b == 0):
-            expd = st.expected_kick_amplitude(p_star[b], p_o, k_a, sch, c, t[sel], kick, m)
-        elif not eqs[b].is_minimum:
-            expd = np.full(n, np.nan)
-        out["expected"].append(expd)
-        out["rho_expected"].append(_spearman(radius, expd)[0])
-        out["ratio_expected"].append(outer_inner_ratio(radius, expd))
-        if linear_check:
-            a = st.linearize(p_star[b], p_o, k_a, sch, c, m)
-            phi = expm(a * Tc)
-            xs = np.empty((n_steps + 1, a.shape[0]))
-            z = np.concatenate([(x0[b, :, :2] - p_star[b]).ravel(), x0[b, :, 2:].ravel()])
-            for i in range(n_steps + 1):
-                xs[i] = z
-                z = phi @ z
-            rec = np.round(t / Tc).astype(int)
-            lin_p = p_star[b] + xs[rec, : 2 * n].reshape(-1, n, 2)
-            lin_amp = amplitudes(derotate(lin_p, p_star[b], p_o)[sel], p_star[b])["rms"]
-            out["linear_rms"].append(lin_amp)
-            out["linear_rel_err"].append(float(np.max(np.abs(lin_amp - amp["rms"]))
-                                               / np.max(amp["rms"])))
-    amp_all = {k: np.stack(out["amp"][k]) for k in measures}
+    ctrl = ApfController(field, p_o, prm["k_a"], prm["damping"])
+    # a DoubleIntegrator is a Plant; cast until the protocol's attributes are read-only members
+    plant = cast(Plant, DoubleIntegrator(2, n_sub=n_sub))
+    return simulate(plant, lambda cs, t, x: ctrl.step(cs, t, x[..., :2], x[..., 2:]), {}, x0,
+                    Tc=Tc, n_steps=n_steps,
+                    rngs=[np.random.default_rng(s) for s in seeds], disturbance=Disturbance(),
+                    min_distance=field.min_distance, d_s=prm["d_s"])
+
+
+def linear_kick_rms(a: Array, x0: Array, p_star: Array, p_o: Array, t: Array, sel: Array,
+                    Tc: float, n_steps: int) -> Array:
+    """Per-UAV RMS amplitude (over the samples ``sel`` of ``t``) of the linear model
+    ``z_{k+1} = expm(A Tc) z_k`` from the same kicked start ``x0 (N, 4)`` about ``p* (N, 2)``,
+    ``z = [δp, v]``, de-rotated as the simulation is."""
+    n = p_star.shape[0]
+    phi = expm(a * Tc)
+    xs = np.empty((n_steps + 1, a.shape[0]))
+    z = np.concatenate([(x0[:, :2] - p_star).ravel(), x0[:, 2:].ravel()])
+    for i in range(n_steps + 1):
+        xs[i] = z
+        z = phi @ z
+    rec = np.round(t / Tc).astype(int)
+    lin_p = p_star + xs[rec, : 2 * n].reshape(-1, n, 2)
+    return amplitudes(derotate(lin_p, p_star, p_o)[sel], p_star)["rms"]
+
+
+def _kick_record(prm: dict[str, Any], seeds: list[int], kick: str, kick_std: float,
+                 duration: float, window: tuple[float, float], Tc: float, n_sub: int,
+                 equilibrium_seed: int | None, eqs: list[st.Equilibrium], res: SimResult
+                 ) -> dict[str, Any]:
+    """The result dict of :func:`kick_experiment` before the per-seed lists are filled: the
+    settings, the equilibrium checks and the run's minimum distance and safety violations."""
+    return {"schedule": prm["schedule"], "seeds": seeds, "kick": kick,
+            "kick_std": kick_std, "duration": duration, "window": window,
+            "Tc": Tc, "n_sub": n_sub,
+            "params": {k: v for k, v in prm.items() if k != "table"},
+            "radius": [], "amp": {k: [] for k in MEASURES},
+            "rho": {k: [] for k in MEASURES}, "ratio": {k: [] for k in MEASURES},
+            "linear_rms": [], "linear_rel_err": [], "expected": [],
+            "rho_expected": [], "ratio_expected": [],
+            "equilibrium_seed": equilibrium_seed,
+            "equilibrium_residual": [e.residual for e in eqs],
+            "equilibrium_is_minimum": [e.is_minimum for e in eqs],
+            "edge_clearance": [e.edge_clearance for e in eqs],
+            "min_distance": float(np.min(res.min_distance)),
+            "safety_violations": int(np.sum(res.events["violation_samples"]))}
+
+
+def _summarise_kicks(out: dict[str, Any], shared: bool) -> None:
+    """Add to a filled :func:`kick_experiment` result the pooled ``ρ`` per measure (all seeds'
+    UAVs together; with a ``shared`` equilibrium also ``ρ`` and the outer/inner ratio of the
+    seed-RMS amplitude) and the ``summary`` (median and mean ``ρ``, fraction of seeds with
+    ``ρ > 0``, geometric-mean ratio, fraction of ratios above 1; the linear expectation's)."""
+    amp_all = {k: np.stack(out["amp"][k]) for k in MEASURES}
     rad_all = np.stack(out["radius"])
-    out["pooled"] = {k: _spearman(rad_all.ravel(), amp_all[k].ravel())[0] for k in measures}
-    if shared is not None:
+    out["pooled"] = {k: _spearman(rad_all.ravel(), amp_all[k].ravel())[0] for k in MEASURES}
+    if shared:
         out["pooled_seed_rms"] = {
             k: _spearman(rad_all[0], np.sqrt(np.mean(amp_all[k] ** 2, axis=0)))[0]
-            for k in measures}
+            for k in MEASURES}
         out["ratio_seed_rms"] = {
             k: outer_inner_ratio(rad_all[0], np.sqrt(np.mean(amp_all[k] ** 2, axis=0)))
-            for k in measures}
+            for k in MEASURES}
     out["summary"] = {
         k: {"median_rho": float(np.nanmedian(out["rho"][k])),
             "mean_rho": float(np.nanmean(out["rho"][k])),
             "frac_rho_positive": float(np.mean(np.asarray(out["rho"][k]) > 0)),
             "geo_mean_ratio": float(np.exp(np.mean(np.log(out["ratio"][k])))),
             "frac_ratio_above_1": float(np.mean(np.asarray(out["ratio"][k]) > 1))}
-        for k in measures}
+        for k in MEASURES}
     out["summary"]["expected"] = {
         "median_rho": float(np.nanmedian(out["rho_expected"])),
         "geo_mean_ratio": float(np.exp(np.nanmean(np.log(out["ratio_expected"]))))}
-    return out
