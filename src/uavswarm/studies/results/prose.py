@@ -15,8 +15,9 @@ from scipy.stats import spearmanr
 
 
 def _finite(r: dict[str, Any] | None) -> bool:
-    return bool(r) and all(isinstance(r.get(k), int | float) and math.isfinite(r[k])
-                           for k in ("lo", "hi"))
+    if not r:
+        return False
+    return all(isinstance(r.get(k), int | float) and math.isfinite(r[k]) for k in ("lo", "hi"))
 
 
 def vs(r: dict[str, Any] | None, ref: float, above: str, below: str, same: str) -> str:
@@ -71,9 +72,19 @@ def _cells(m: dict[str, Any], grade: Any, want: str) -> list[str]:
 
 
 def facts(s: dict[str, Any]) -> dict[str, Any]:
-    """Every computed phrase of the results page, by claim."""
-    out: dict[str, Any] = {}
-    # --------------------------------------------------------------------- claim 1
+    """Every computed phrase of the results page, by claim (``"1"`` to ``"4"``; ``"dt"`` when
+    the summary has the time-step convergence check)."""
+    out: dict[str, Any] = {"1": claim1_facts(s), "2": claim2_facts(s), "3": claim3_facts(s),
+                           "4": claim4_facts(s)}
+    if "dt_convergence" in s:
+        out["dt"] = dt_facts(s["dt_convergence"]["stages"])
+    return out
+
+
+def claim1_facts(s: dict[str, Any]) -> dict[str, Any]:
+    """Claim 1 (CL-RCO against the exponential reaching law): the TV, band and reaching-time
+    words, the trends over ``Tc·ε`` of the map, its cells by grade and the continuous-time
+    reaching facts."""
     ch = s["chattering"]["clrco_vs_exponential"]
     mc1 = s["monte_carlo"]["cruise"]["paired"]["clrco"]
     m1 = s["maps"]["claim1"]
@@ -82,7 +93,7 @@ def facts(s: dict[str, Any]) -> dict[str, Any]:
     tv = _arr(m1["tv_ratio"])
     slow = _arr(m1["reach_slowdown"])
     f1 = s["fig5"]["laws"]
-    out["1"] = {
+    return {
         "tv": ratio_word(mc1["tv_ratio"], "higher than", "lower than",
                          "not distinguishable from"),
         "band": ratio_word(ch["band_ratio"], "wider than", "narrower than",
@@ -99,12 +110,16 @@ def facts(s: dict[str, Any]) -> dict[str, Any]:
         "fig5_s0_word": ("slower" if f1["clrco"]["reaching_time_exact"]
                          > f1["exponential"]["reaching_time_exact"] else "faster"),
     }
-    # --------------------------------------------------------------------- claim 2
+
+
+def claim2_facts(s: dict[str, Any]) -> dict[str, Any]:
+    """Claim 2 (Proposition 1, outer UAVs oscillate more): stability, the outer/inner and
+    correlation words, segmented against fixed, the map's trends over kick and damping."""
     lf = s["prop1"]["linear"]["fixed"]
     kf = s["prop1"]["kick"]["fixed"]
     m2 = s["maps"]["claim2"]
     stable = lf["n_unstable"] == 0 and kf["frac_minimum"] == 1.0
-    out["2"] = {
+    return {
         "stable": stable,
         "outer": ratio_word(kf["ratio_rms"], "more", "less", "neither measurably more nor less"),
         "corr": diff_word(kf["rho_rms"], "grows", "falls", "shows no measurable trend"),
@@ -113,10 +128,15 @@ def facts(s: dict[str, Any]) -> dict[str, Any]:
         "map_trend_kick": trend(_grid(m2, lambda y, x: x), _arr(m2["ratio"])),
         "map_trend_damping": trend(_grid(m2, lambda y, x: y), _arr(m2["ratio"])),
     }
-    # --------------------------------------------------------------------- claim 3
+
+
+def claim3_facts(s: dict[str, Any]) -> dict[str, Any]:
+    """Claim 3 (segmented coefficients, a more compact cluster): the compactness, oscillation,
+    drift and reversal words, the map's trends over ``k`` and cells by grade, and the largest
+    detrended oscillation (also as a fraction of the settle band)."""
     kp = s["monte_carlo"]["cluster"]["paired"]["segmented"]
     m3 = s["maps"]["claim3"]
-    out["3"] = {
+    out: dict[str, Any] = {
         "compact": ratio_word(kp["cbar_ratio"], "more", "less", "not measurably more or less"),
         "osc": ratio_word(kp["osc_ratio"], "more", "less", "neither measurably more nor less"),
         "drift": ratio_word(kp["drift_ratio"], "larger", "smaller", "not distinguishable"),
@@ -130,14 +150,19 @@ def facts(s: dict[str, Any]) -> dict[str, Any]:
     }
     sch = s["monte_carlo"]["cluster"]["schedules"]
     osc_max = max(_num(sch[k]["osc_detrended_rms_mean"]["mean"]) for k in ("fixed", "segmented"))
-    out["3"]["osc_max"] = osc_max
-    out["3"]["osc_max_frac_band"] = osc_max / s["setup"]["cluster"]["settle_band"]
-    # --------------------------------------------------------------------- claim 4
+    out["osc_max"] = osc_max
+    out["osc_max_frac_band"] = osc_max / s["setup"]["cluster"]["settle_band"]
+    return out
+
+
+def claim4_facts(s: dict[str, Any]) -> dict[str, Any]:
+    """Claim 4 (the mission): in how many map cells the CL-RCO cruise passes more or less
+    often than the exponential one, the sentence that says so, and the failing cells."""
     m4 = s["maps"]["claim4"]
     pc, pe = _arr(m4["pass_frac"]["clrco"]), _arr(m4["pass_frac"]["exponential"])
     better = int(np.sum(pc > pe))
     worse = int(np.sum(pc < pe))
-    out["4"] = {
+    return {
         "clrco_better_cells": better, "clrco_worse_cells": worse,
         "contribution": ("does better than the exponential cruise" if better > worse
                          else "does worse than the exponential cruise"
@@ -147,17 +172,19 @@ def facts(s: dict[str, Any]) -> dict[str, Any]:
         "fails_clrco": _cells(m4, m4["grade"]["clrco"], "no"),
         "fails_exp": _cells(m4, m4["grade"]["exponential"], "no"),
     }
-    # --------------------------------------------------------------------- convergence
-    if "dt_convergence" in s:
-        st = s["dt_convergence"]["stages"]
-        nsub = [abs(_num(v["n_sub2_ratio"]["mean"]) - 1) for r in st.values() for v in r.values()
-                if v["n_sub2_ratio"]["mean"] is not None]
-        expo = {}
-        for law in ("exponential", "clrco"):
-            b = st[f"cruise {law}"]["cruise_band"]
-            expo[law] = math.log(_num(b["base"]) / _num(b["Tc_half"])) / math.log(2.0)
-        cont_keys = {name: {k: abs(_num(v["Tc_half_ratio"]["mean"]) - 1) for k, v in r.items()}
-                     for name, r in st.items() if not name.startswith("cruise")}
-        out["dt"] = {"max_nsub_change": max(nsub) if nsub else float("nan"),
-                     "band_exponent": expo, "Tc_change": cont_keys}
-    return out
+
+
+def dt_facts(st: dict[str, Any]) -> dict[str, Any]:
+    """The time-step check of the stages ``st``: the largest relative change with ``n_sub = 2``,
+    the observed order ``log2(band(Tc) / band(Tc/2))`` of each cruise law's band, and each other
+    stage's relative change per metric when ``Tc`` is halved."""
+    nsub = [abs(_num(v["n_sub2_ratio"]["mean"]) - 1) for r in st.values() for v in r.values()
+            if v["n_sub2_ratio"]["mean"] is not None]
+    expo = {}
+    for law in ("exponential", "clrco"):
+        b = st[f"cruise {law}"]["cruise_band"]
+        expo[law] = math.log(_num(b["base"]) / _num(b["Tc_half"])) / math.log(2.0)
+    cont_keys = {name: {k: abs(_num(v["Tc_half_ratio"]["mean"]) - 1) for k, v in r.items()}
+                 for name, r in st.items() if not name.startswith("cruise")}
+    return {"max_nsub_change": max(nsub) if nsub else float("nan"),
+            "band_exponent": expo, "Tc_change": cont_keys}
