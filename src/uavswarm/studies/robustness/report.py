@@ -21,7 +21,7 @@ from uavswarm.studies.robustness.study import (
     TV_RATIO_MAX,
     Profile,
     Verdict,
-    _ci,
+    fmt_ci,
     fmt_level,
     works,
 )
@@ -150,7 +150,7 @@ def _axis_table(axis: str, levels: tuple[Any, ...], data: dict[str, Any]) -> lis
         cb = paired(d["fixed"]["C_bar"], d["segmented"]["C_bar"], "ratio")
         osc = paired(d["fixed"]["osc"], d["segmented"]["osc"], "ratio")
         seg = d["segmented"]
-        row = [_ci(tv), _ci(rd), _ci(cb), _ci(osc), _m(seg["C_bar"]), _m(seg["osc"]),
+        row = [fmt_ci(tv), fmt_ci(rd), fmt_ci(cb), fmt_ci(osc), _m(seg["C_bar"]), _m(seg["osc"]),
                f"{int(np.sum(seg['collisions'] > 0))}/{seg['collisions'].size}",
                f"{np.mean(seg['connected']):.0%}"]
         for b in BASELINES:

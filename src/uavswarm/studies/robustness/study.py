@@ -170,14 +170,14 @@ def claim1(a: dict[str, Array], b: dict[str, Array]) -> Verdict:
     if not (np.isfinite(a["reach"]).all() and np.isfinite(b["reach"]).all()):
         k = int(np.sum(~np.isfinite(a["reach"]) | ~np.isfinite(b["reach"])))
         return Verdict(False, f"|s| never reaches its band in {k} seeds; TV ratio "
-                       f"{_ci(tv)}")
+                       f"{fmt_ci(tv)}")
     slow = paired(b["reach"], a["reach"])
     limit = REACH_SLOWDOWN_MAX * float(np.mean(b["reach"]))
     tv_ok = tv["hi"] < TV_RATIO_MAX
     slow_ok = slow["hi"] <= limit
-    why = f"TV ratio {_ci(tv)}; reaching slowdown {_ci(slow)} s (limit {limit:.3g} s)"
+    why = f"TV ratio {fmt_ci(tv)}; reaching slowdown {fmt_ci(slow)} s (limit {limit:.3g} s)"
     if tv_ok and not slow_ok:
-        why = f"reaching slowdown {_ci(slow)} s (limit {limit:.3g} s); TV ratio {_ci(tv)}"
+        why = f"reaching slowdown {fmt_ci(slow)} s (limit {limit:.3g} s); TV ratio {fmt_ci(tv)}"
     return Verdict(tv_ok and slow_ok, why)
 
 
@@ -185,7 +185,7 @@ def claim3(seg: dict[str, Array], fix: dict[str, Array]) -> Verdict:
     cb = paired(fix["C_bar"], seg["C_bar"], "ratio")
     osc = paired(fix["osc"], seg["osc"], "ratio")
     c_ok, o_ok = cb["lo"] > 1.0, osc["hi"] < 1.0
-    parts = [f"C̄ ratio {_ci(cb)}", f"oscillation ratio {_ci(osc)}"]
+    parts = [f"C̄ ratio {fmt_ci(cb)}", f"oscillation ratio {fmt_ci(osc)}"]
     if c_ok and not o_ok:
         parts.reverse()
     return Verdict(c_ok and o_ok, "; ".join(parts))
@@ -215,7 +215,8 @@ def works(arm: dict[str, Array]) -> Verdict:
                    f"{n}/{n} fine, C̄ {np.mean(arm['C_bar']):.3g}")
 
 
-def _ci(r: dict[str, Any]) -> str:
+def fmt_ci(r: dict[str, Any]) -> str:
+    """An interval ``{"mean", "lo", "hi"}`` as ``mean [lo, hi]`` (3 significant digits)."""
     return f"{r['mean']:.3g} [{r['lo']:.3g}, {r['hi']:.3g}]"
 
 
