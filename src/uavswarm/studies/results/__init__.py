@@ -11,6 +11,7 @@ The paper's Section 5 is missing from our copy, so every experiment here is *our
 * :mod:`.plots` -- the figures;
 * :mod:`.prose` and :mod:`.report` -- the results page, rendered from ``summary.json`` by a
   Jinja2 template with every comparison computed from the numbers;
+* :mod:`.steps` -- the steps of a run, each a function of the shared run state;
 * :mod:`.pipeline` -- :func:`run_all` and :func:`write_docs`.
 
 Statistics (mean and Student-t interval, paired comparisons) live in :mod:`uavswarm.stats`.
