@@ -182,7 +182,7 @@ def cruise_runs(prof: Profile, n_sub: int = 4, Tc: float = 0.05,
 
 def chattering_summary(cr: dict[str, Any], tail_start: float) -> dict[str, Any]:
     """Seed statistics of :func:`cruise_runs` and the paired CL-RCO/exponential comparison."""
-    laws = {}
+    laws: dict[str, dict[str, Any]] = {}
     for law, r in cr["laws"].items():
         laws[law] = {m: mean_ci(r[m]) for m in ("band", "tv_rate", "zero_crossings",
                                                  "hf_power", "reaching_time", "reach_band")}

@@ -47,8 +47,9 @@ def forces_vs_distance(cfg: Scenario | None = None, n: int = 2000) -> dict[str, 
         sch = make_schedule(name, eta0=f.eta0, d_s=f.d_s, d0=f.d0, n=f.n_segments, rule=f.rule)
         out["eta"][name] = sch(d)
         out["repulsion"][name] = sch(d) * khatib_f(d, f.d0)
-        out["spot"][name] = {f"F({x:g})": float(sch(np.array([x]))[0] * khatib_f(x, f.d0))
-                             for x in (0.31, 1.0, 2.0, 2.31, 5.0)}
+        out["spot"][name] = {
+            f"F({x:g})": float(sch(np.array([x]))[0] * khatib_f(np.asarray(x), f.d0))
+            for x in (0.31, 1.0, 2.0, 2.31, 5.0)}
     out["params"] = {"k_a": f.k_a, "eta0": f.eta0, "d_s": f.d_s, "d0": f.d0}
     return out
 
