@@ -115,6 +115,15 @@ def test_bad_input_is_one_line_exit_2_nothing_written(tmp_path, args, text) -> N
     assert not out.exists()
 
 
+def test_out_is_required_unless_listing() -> None:
+    res = _invoke(["--methods", "apf"])
+    assert res.exit_code == 2 and res.output.strip() == (
+        "error: --out: missing; give the output directory"), res.output
+    listing = _invoke(["--list"])
+    assert listing.exit_code == 0 and "  olfati_saber_2  [travel, near]" in listing.output
+    assert "  cruise  [cruise]" in listing.output and "  final_C_bar  [higher" in listing.output
+
+
 def test_out_is_a_file(tmp_path) -> None:
     f = tmp_path / "file"
     f.write_text("x")

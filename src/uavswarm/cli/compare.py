@@ -27,9 +27,6 @@ from uavswarm.config import ConfigError
 
 __all__ = ["EXIT_INPUT", "compare_cmd", "main", "split"]
 
-LISTED = "; --list shows every registered name (with --plugin: the plug-ins' too)"
-
-
 def split(items: list[str] | None) -> list[str] | None:
     """Repeated and comma-separated values flattened (``None`` when none is given)."""
     if not items:
@@ -51,16 +48,15 @@ def _load_plugins(plugin: list[str] | None) -> None:
 def compare_cmd(
     out: Annotated[Path | None, typer.Option("--out", "-o", help="output directory")] = None,
     methods: Annotated[list[str] | None, typer.Option(
-        "--methods", "-m", help="method (repeatable, or comma-separated; default: all): the "
-        "paper's, the classical baselines, the cruise reaching laws smc_*, every plug-in "
-        "baseline" + LISTED)] = None,
+        "--methods", "-m", help="method (repeatable, or comma-separated; default: all): "
+        "paper, the baselines (a plug-in's too), the cruise laws smc_*")] = None,
     scenario: Annotated[list[str] | None, typer.Option(
         "--scenario", "--scenarios", "-s", help="scenario (repeatable, or comma-separated; "
-        "default: all): mission, mission_n10, mission_n50, cluster_start, disturbed, cruise "
-        "and the plug-ins'" + LISTED)] = None,
+        "default: all): mission, mission_n10, mission_n50, cluster_start, disturbed, cruise, "
+        "a plug-in's")] = None,
     metrics: Annotated[list[str] | None, typer.Option(
         "--metrics", help="table metric (repeatable, or comma-separated; default: all): "
-        "the summary metrics and every plug-in metric with a summary key" + LISTED)] = None,
+        "the summary metrics, a plug-in metric's summary key")] = None,
     seeds: Annotated[int, typer.Option(help="seeds 0..N-1 per case")] = 30,
     workers: Annotated[int | None, typer.Option(
         help="local Dask worker processes (default: one per core)")] = None,
@@ -68,11 +64,12 @@ def compare_cmd(
     plugin: Annotated[list[str] | None, typer.Option(
         "--plugin", help="import MODULE first, here and on every worker, repeatable")] = None,
     list_: Annotated[bool, typer.Option(
-        "--list", help="print the registered methods, scenarios and metrics and exit")] = False,
+        "--list", help="print every registered method, scenario and metric (after --plugin) "
+        "and exit")] = False,
 ) -> None:
     """Run every method on the standard scenarios (on the sweep engine) and write the table
     (CSV and Markdown: every summary metric, mean and 95 % interval over seeds, FAIL markers)
-    and overlay plots under --out."""
+    and overlay plots under --out.  --list names every method, scenario and metric."""
     _load_plugins(plugin)
     from uavswarm.studies.compare import catalogue, run_compare, select
 
