@@ -199,3 +199,40 @@ def test_worker_that_cannot_import_a_plugin_exit_2(tmp_path: Path, plugins) -> N
     assert plugins["file"] in line and "RuntimeError: this worker refuses the plug-in" in line
     assert not out.exists()
 
+
+
+def test_the_example_plugin_on_an_external_cluster(tmp_path: Path) -> None:
+    """The repository's example plug-in (a plant with its params model, a stage with its own
+    table, a baseline, a metric), copied under a fresh package name into a directory no worker
+    can import from, swept on the external cluster: every case done."""
+    import shutil
+
+    tag = uuid.uuid4().hex[:8]
+    d = tmp_path / "user"
+    d.mkdir()
+    pkg = f"example_plugin_{tag}"
+    shutil.copytree(Path(__file__).resolve().parents[1] / "examples" / "plugin", d / pkg,
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    (d / "sweep.toml").write_text(f"""
+name = "example-plugin"
+plugins = [{pkg!r}]
+seeds = 2
+[base]
+preset = "paper-cruise"
+set = ["n_agents=5", "time.duration=2", "initial.side=20", 'plant.name="quadratic_drag"',
+       'baseline.name="apf_alignment"', "aligned.gamma=2.0"]
+[grid]
+stage = ["aligned", "baseline"]
+"plant.params.drag" = [0.0, 0.05]
+""")
+    out = tmp_path / "out"
+    with external_cluster(tmp_path, [{}, {}]) as cluster:
+        r = run_cli({"dir": str(d)}, str(d / "sweep.toml"), "--out", str(out),
+                    "--scheduler", cluster["scheduler"], "--no-progress")
+    assert r.returncode == 0, r.stdout + r.stderr
+    df = sw.load_results(out)
+    assert len(df) == 8 and set(df["status"]) == {"done"}, df[["status", "error"]]
+    assert df["metric.final_mean_speed"].notna().all() and df["metric.peak_speed"].notna().all()
+    # the drag is felt: the same stage flies slower with it
+    by = df.groupby(["param.stage", "param.plant.params.drag"])["metric.peak_speed"].mean()
+    assert (by.xs(0.05, level=1) < by.xs(0.0, level=1)).all(), by

@@ -13,9 +13,7 @@ import time
 import traceback
 from typing import Any
 
-from uavswarm.config import (
-    Scenario,
-)
+from uavswarm.config import Scenario, build_scenario
 from uavswarm.config.plugins import loaded
 from uavswarm.sweep.spec import METRIC_PREFIX, PARAM_PREFIX, THREAD_ENV, Case, Sweep
 
@@ -169,7 +167,8 @@ def run_task(task: dict[str, Any] | str) -> dict[str, Any]:
         from uavswarm.config.plugins import load_plugins
 
         load_plugins([*task.get("plugins", []), *task["config"].get("plugins", [])])
-        cfg = Scenario.model_validate(task["config"])
+        # the model with the plug-in stages' tables, and build_scenario's one-line errors
+        cfg = build_scenario(task["config"], source=f"case group {task['group_id']}")
     except Exception as e:  # a case that cannot be set up on this worker is a failed row
         for cid, seed in cases:
             out[cid] = _failed_row(cid, seed, e, 1)
