@@ -1,5 +1,5 @@
 """What numba emits for the pair loop of the vectorised cell-list kernel
-(:func:`uavswarm.kernels.vector._pairs_buffer`): compiles it standalone (float64 and float32,
+(:func:`uavswarm.kernels.vector.pairs_buffer`): compiles it standalone (float64 and float32,
 the paper's 8-edge schedule) and counts the vector and scalar instructions of interest in the
 generated assembly, then times it per candidate slot.  Then the same counts for the lane
 kernels of batches of small swarms (:mod:`uavswarm.kernels.lanes`: the control sample and the
@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from uavswarm.fields import make_schedule
-from uavswarm.kernels.vector import _VEC_OPTS, _pairs_buffer
+from uavswarm.kernels.vector import VEC_OPTS, pairs_buffer
 
 PATTERNS = {
     "packed sqrt (ymm)": r"vsqrtp[sd]\s+%ymm", "packed sqrt (zmm)": r"vsqrtp[sd]\s+%zmm",
@@ -33,13 +33,13 @@ PATTERNS = {
 }
 
 
-@njit(**{**_VEC_OPTS, "cache": False})
+@njit(**{**VEC_OPTS, "cache": False})
 def _loop(xi, yi, ti, nt, bx, by, bfx, bfy, bmn, e, a, b, d0, reps):
     s = d0 - d0
     one = d0 / d0  # of d0's dtype, as in the kernels
     inv_d0 = one / d0
     for _ in range(reps):
-        fx, _fy = _pairs_buffer(xi, yi, ti, nt, bx, by, bfx, bfy, bmn, e, a, b, d0, inv_d0,
+        fx, _fy = pairs_buffer(xi, yi, ti, nt, bx, by, bfx, bfy, bmn, e, a, b, d0, inv_d0,
                                 one, s)
         s += fx
     return s
@@ -83,8 +83,8 @@ def _lane_kernels(sch, dump: Path | None) -> None:
     rng = np.random.default_rng(0)
     x = np.concatenate([rng.uniform(0, 20, (b_n, n, 2)), rng.uniform(-3, 3, (b_n, n, 1))], -1)
     for dt in (np.float64, np.float32):
-        block = njit(**opts)(lanes._sample_block.py_func)
-        laws = njit(**opts)((lanes._laws_f64 if dt == np.float64 else lanes._laws_f32).py_func)
+        block = njit(**opts)(lanes.sample_block.py_func)
+        laws = njit(**opts)((lanes.laws_f64 if dt == np.float64 else lanes.laws_f32).py_func)
         outs = [np.empty((b_n, n, 2)) for _ in range(3)] + [np.empty((b_n, n)) for _ in range(2)]
         outs += [np.empty((b_n, n), bool), np.empty(b_n)]
         block(0, x[..., :2], x[..., 2], np.zeros((b_n, n)), np.zeros((b_n, n), bool),

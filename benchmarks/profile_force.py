@@ -15,7 +15,8 @@ import numpy as np
 from benchmarks.common import jittered_lattice, print_table, timeit
 from uavswarm import kernels
 from uavswarm.fields import make_schedule
-from uavswarm.kernels.vector import LANES, cell_starts, dense_offsets, repulsion_soa_2d
+from uavswarm.kernels.celllist import repulsion_newton_2d
+from uavswarm.kernels.vector import LANES, cell_starts, dense_offsets, repulsion_soa_2d, unsort_soa
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -50,11 +51,11 @@ def main(argv: list[str] | None = None) -> None:
             mn=mn, tup=tup, dt=dt: repulsion_soa_2d(keys, xs, ys, ncell, starts, off,
                                                     kernels.REACH, *tup, dt(sch.d0), ox, oy, mn))
     out = np.empty_like(p)
-    add("unsort to UAV order", lambda: kernels.vector._unsort_soa(order, ox, oy, out))
+    add("unsort to UAV order", lambda: unsort_soa(order, ox, oy, out))
     add("whole field_2d (float64)", lambda: kernels.field_2d(p, sch.edges, sch.a, sch.b))
     lut, inv_bw = kernels.schedule_lut(sch.edges)
     os_ = np.empty_like(ps)
-    add("previous scalar kernel (_repulsion_newton_2d)", lambda: kernels._repulsion_newton_2d(
+    add("previous scalar kernel (repulsion_newton_2d)", lambda: repulsion_newton_2d(
         keys, ps, ncell, kernels.REACH, sch.edges, sch.a, sch.b, lut, inv_bw, sch.d0, os_))
     add("previous exact minimum distance (min_distance_celllist)",
         lambda: kernels.min_distance_celllist(p))

@@ -43,7 +43,7 @@ def test_core_imports_no_engine_or_edge_module():
 
 def test_pair_law_is_written_once():
     # the compiled kernels use the very function the NumPy code calls
-    assert kernels._pair_law.py_func is fields.pair_weight
+    assert kernels.common.pair_law.py_func is fields.pair_weight
     pattern = re.compile(r"\(\s*inv\w*\s*-\s*(inv_d0|1\.0\s*/\s*d0)\s*\)|"
                          r"khatib_f\([^)]*\)\s*/\s*d|\binv\s*\*\s*inv\s*\*\s*inv\b")
     hits = [f"{p.relative_to(SRC)}:{i}" for p in SRC.rglob("*.py")

@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from uavswarm import kernels
 from uavswarm.control.cluster import ClusterController
 from uavswarm.fields import make_schedule, pair_repulsion
+from uavswarm.kernels.common import eta_lut
 from uavswarm.models import (
     double_integrator_rhs,
     rk4_step,
@@ -198,7 +199,7 @@ def test_schedule_lut_matches_searchsorted() -> None:
                             np.nextafter(sch.edges, 0), np.nextafter(sch.edges, 99)])
         d = d[d <= sch.d0]
         lut, inv_bw = kernels.schedule_lut(sch.edges)
-        got = np.array([kernels._eta(x, sch.edges, sch.a, sch.b, lut, inv_bw) for x in d])
+        got = np.array([eta_lut(x, sch.edges, sch.a, sch.b, lut, inv_bw) for x in d])
         np.testing.assert_array_equal(got, sch(d))
 
 

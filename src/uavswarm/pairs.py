@@ -110,10 +110,11 @@ def _celllist_sample(p: Array, schedule: PiecewiseAffine, precision: str) -> Sam
     (:func:`uavswarm.kernels.field_2d`), whose pass also gives the exact minimum distance of
     every member that has a pair within ``d_0`` (any pair within ``d_0`` is a candidate)."""
     from uavswarm import kernels
+    from uavswarm.kernels.common import as_batch
 
     if not kernels.vector_table_ok(schedule.edges, p.shape[-1]) or p.shape[-2] < 2:
         return None
-    pb, _ = kernels._as_batch(p)
+    pb, _ = as_batch(p)
     dtype = np.float32 if precision == "float32" else np.float64
     force, dmin2, cells = kernels.field_2d(pb, schedule.edges, schedule.a, schedule.b, dtype)
     bad = non_finite_members(pb)
@@ -151,10 +152,11 @@ def _compiled_allpairs_sample(p: Array, schedule: PiecewiseAffine, precision: st
     """2-D batches and tables of up to ``kernels.TUPLE_TABLE`` edges: the vectorised all-pairs
     kernel (:func:`uavswarm.kernels.allpairs_soa_2d`), repulsion and exact minimum in one pass."""
     from uavswarm import kernels
+    from uavswarm.kernels.common import as_batch_view
 
     if not kernels.vector_table_ok(schedule.edges, p.shape[-1]) or p.shape[-2] < 2:
         return None
-    pb, lead = kernels._as_batch_view(p)
+    pb, lead = as_batch_view(p)
     t = np.float32 if precision == "float32" else np.float64
     bad = non_finite_members(pb)
     lo = np.where(bad[:, None], 0.0, pb.min(axis=1)).astype(t) if t == np.float32 else \

@@ -4,15 +4,16 @@ O(N)-memory pair-distance sum, and the spaced-start check."""
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numba import njit, prange
 
-from uavswarm.kernels.common import _OPTS, _as_batch, _as_batch_view, _eta, _pair_law, schedule_lut
+from uavswarm.kernels.common import OPTS, as_batch, as_batch_view, eta_lut, pair_law, schedule_lut
 
 Array = np.ndarray
 
-_PDS_OPTS = {"cache": True, "nogil": True, "fastmath": {"reassoc", "contract"}}
+_PDS_OPTS: dict[str, Any] = {"cache": True, "nogil": True, "fastmath": {"reassoc", "contract"}}
 
 
 @njit(**_PDS_OPTS)
@@ -53,10 +54,10 @@ def pair_distance_sums(p):
 # over members, with the arithmetic of the NumPy all-pairs backend.
 SMALL_TABLE = 32
 """Schedules with at most this many edges find the segment by counting ``edges < d`` (branch
-free, so the pair loop vectorises); longer tables use the look-up table of :func:`_eta`."""
+free, so the pair loop vectorises); longer tables use the look-up table of :func:`eta_lut`."""
 
 
-@njit(inline="always", **_OPTS)
+@njit(inline="always", **OPTS)
 def _eta_count(d, edges, a, b):
     """``η(d)`` for ``d ≤ d_0`` with the segment ``k = #{edges < d}`` (which is
     ``np.searchsorted(edges, d, "left")``), by counting: for short tables."""
@@ -67,17 +68,17 @@ def _eta_count(d, edges, a, b):
     return a[k] + b[k] * d
 
 
-@njit(inline="always", **_OPTS)
+@njit(inline="always", **OPTS)
 def _pair_weight(d, edges, a, b, lut, inv_bw, short, d0):
     """``w = η(d) f(d) / d = η(d) (1/d - 1/d_0) / d³`` for ``d ≤ d_0``, else 0 (NaN stays NaN:
     the NumPy backend's arithmetic, in its operation order)."""
     inv = 1.0 / d
-    eta = _eta_count(d, edges, a, b) if short else _eta(d, edges, a, b, lut, inv_bw)
-    w = _pair_law(eta, inv, 1.0 / d0)
+    eta = _eta_count(d, edges, a, b) if short else eta_lut(d, edges, a, b, lut, inv_bw)
+    w = pair_law(eta, inv, 1.0 / d0)
     return 0.0 if d > d0 else w
 
 
-@njit(parallel=True, **_OPTS)
+@njit(parallel=True, **OPTS)
 def _repulsion_allpairs(p, edges, a, b, lut, inv_bw, d0, out):
     """All pairs of each member, any ``dim``; per row ``i`` first the weights ``w_ij`` of every
     ``j > i`` (a branch-free loop), then ``±w_ij (p_i - p_j)`` into both UAVs (Newton's third
@@ -116,7 +117,7 @@ def _repulsion_allpairs(p, edges, a, b, lut, inv_bw, d0, out):
                 out[m, i, c] = f[c, i]
 
 
-@njit(parallel=True, **_OPTS)
+@njit(parallel=True, **OPTS)
 def _repulsion_allpairs_2d(p, edges, a, b, lut, inv_bw, d0, out):
     """:func:`_repulsion_allpairs` written out for ``dim = 2`` (the clustering stage; 25 %
     faster, measured on 1000 × 20 UAVs), the same sums in the same order."""
@@ -160,7 +161,7 @@ def _repulsion_allpairs_2d(p, edges, a, b, lut, inv_bw, d0, out):
             out[m, i, 1] = fy[i]
 
 
-@njit(parallel=True, **_OPTS)
+@njit(parallel=True, **OPTS)
 def _stats_allpairs(p, d0, count, total):
     bn, n, dim = p.shape
     for m in prange(bn):
@@ -182,7 +183,7 @@ def _stats_allpairs(p, d0, count, total):
                         total[m, j, c] += p[m, i, c]
 
 
-@njit(parallel=True, **_OPTS)
+@njit(parallel=True, **OPTS)
 def _min_allpairs(p, out):
     """``sqrt(min d²)`` per member, which is ``min d`` exactly (``sqrt`` is monotone and correctly
     rounded); NaN if any position is non-finite.  ``p`` may be a strided view."""
@@ -206,7 +207,7 @@ def _min_allpairs(p, out):
 def repulsion_allpairs(p: Array, edges: Array, a: Array, b: Array) -> Array:
     """Net repulsion of every UAV, all pairs per batch member, compiled (same sums as the NumPy
     ``allpairs`` backend up to rounding); for batches of small swarms."""
-    pb, _lead = _as_batch_view(p)
+    pb, _lead = as_batch_view(p)
     out = np.empty(pb.shape)
     lut, inv_bw = schedule_lut(edges)
     kernel = _repulsion_allpairs_2d if pb.shape[-1] == 2 else _repulsion_allpairs
@@ -217,7 +218,7 @@ def repulsion_allpairs(p: Array, edges: Array, a: Array, b: Array) -> Array:
 
 def neighbour_stats_allpairs(p: Array, d0: float) -> tuple[Array, Array]:
     """``(|R_i|, c_i)`` by all pairs per member, compiled (``c_i = p_i`` if ``R_i`` is empty)."""
-    pb, lead = _as_batch(p)
+    pb, lead = as_batch(p)
     bn, n, _dim = pb.shape
     count = np.empty((bn, n), dtype=np.int64)
     total = np.empty_like(pb)
@@ -228,7 +229,7 @@ def neighbour_stats_allpairs(p: Array, d0: float) -> tuple[Array, Array]:
 
 def min_distance_allpairs(p: Array) -> Array:
     """Exact ``min_{i<j} d_ij`` per member by all pairs, compiled (``inf`` if ``N < 2``)."""
-    pb, lead = _as_batch_view(p)
+    pb, lead = as_batch_view(p)
     if pb.shape[1] < 2:
         return np.full(lead, np.inf)
     out = np.empty(pb.shape[0])
@@ -236,7 +237,7 @@ def min_distance_allpairs(p: Array) -> Array:
     return out.reshape(lead)
 
 
-@njit(**_OPTS)
+@njit(**OPTS)
 def too_close_later(p, r, out):
     """``out[j] = True`` where some ``i < j`` has ``||p_i - p_j|| <= r`` (the spacing check of
     seeded starts, :func:`uavswarm.sim.mission.spaced_uniform`); ``p (N, dim)``."""

@@ -11,20 +11,20 @@ from numba import njit, prange
 from uavswarm.kernels.cells import (
     CHUNKS,
     REACH,
-    _stencil,
-    _unsort_scalar,
-    _unsort_vec,
     band_items,
     band_slots,
     build_cells,
     max_cells_per_axis,
+    stencil_ranges,
+    unsort_scalar,
+    unsort_vec,
 )
-from uavswarm.kernels.common import _OPTS, _as_batch, _eta, _pair_law, schedule_lut
+from uavswarm.kernels.common import OPTS, as_batch, eta_lut, pair_law, schedule_lut
 
 Array = np.ndarray
 
 # ============================================================================== pair kernels
-@njit(parallel=True, **_OPTS)
+@njit(parallel=True, **OPTS)
 def _repulsion_cells_3d(keys, ps, ncell, cell_b, cell_lo, cell_hi, reach, edges, a, b, lut,
                         inv_bw, d0, out_sorted):
     dim = 3
@@ -36,7 +36,7 @@ def _repulsion_cells_3d(keys, ps, ncell, cell_b, cell_lo, cell_hi, reach, edges,
         c_lo, c_hi = ch * cell_b.size // n_chunk, (ch + 1) * cell_b.size // n_chunk
         for c in range(c_lo, c_hi):
             bm = cell_b[c]
-            m = _stencil(keys[bm], ncell[bm], keys[bm, cell_lo[c]], reach, ranges)
+            m = stencil_ranges(keys[bm], ncell[bm], keys[bm, cell_lo[c]], reach, ranges)
             pb = ps[bm]
             for i in range(cell_lo[c], cell_hi[c]):
                 xi = pb[i, 0]
@@ -56,7 +56,7 @@ def _repulsion_cells_3d(keys, ps, ncell, cell_b, cell_lo, cell_hi, reach, edges,
                         d = math.sqrt(d2)
                         if d <= d0:
                             inv = 1.0 / d
-                            w = _pair_law(_eta(d, edges, a, b, lut, inv_bw), inv, inv_d0)
+                            w = pair_law(eta_lut(d, edges, a, b, lut, inv_bw), inv, inv_d0)
                             ax += w * dx
                             ay += w * dy
                             az += w * dz
@@ -65,8 +65,8 @@ def _repulsion_cells_3d(keys, ps, ncell, cell_b, cell_lo, cell_hi, reach, edges,
                 out_sorted[bm, i, 2] = az
 
 
-@njit(parallel=True, **_OPTS)
-def _repulsion_newton_2d(keys, ps, ncell, reach, edges, a, b, lut, inv_bw, d0, out_sorted):
+@njit(parallel=True, **OPTS)
+def repulsion_newton_2d(keys, ps, ncell, reach, edges, a, b, lut, inv_bw, d0, out_sorted):
     """2-D repulsion with each pair visited once (Newton's third law, ``F_ji = -F_ij``).
 
     The rows (leading cell coordinate) of every member are cut into bands of ``reach`` rows; a
@@ -90,7 +90,7 @@ def _repulsion_newton_2d(keys, ps, ncell, reach, edges, a, b, lut, inv_bw, d0, o
             for i in range(s_lo, s_hi):
                 if kb[i] != cur:
                     cur = kb[i]
-                    m = _stencil(kb, ncell[bm], cur, reach, ranges)
+                    m = stencil_ranges(kb, ncell[bm], cur, reach, ranges)
                 xi = pb[i, 0]
                 yi = pb[i, 1]
                 ax = 0.0
@@ -105,7 +105,7 @@ def _repulsion_newton_2d(keys, ps, ncell, reach, edges, a, b, lut, inv_bw, d0, o
                         d = math.sqrt(d2)
                         if d <= d0:
                             inv = 1.0 / d
-                            w = _pair_law(_eta(d, edges, a, b, lut, inv_bw), inv, inv_d0)
+                            w = pair_law(eta_lut(d, edges, a, b, lut, inv_bw), inv, inv_d0)
                             fx = w * dx
                             fy = w * dy
                             ax += fx
@@ -116,7 +116,7 @@ def _repulsion_newton_2d(keys, ps, ncell, reach, edges, a, b, lut, inv_bw, d0, o
                 ob[i, 1] += ay
 
 
-@njit(parallel=True, **_OPTS)
+@njit(parallel=True, **OPTS)
 def _stats_cells(keys, ps, ncell, cell_b, cell_lo, cell_hi, reach, d0, count_sorted, sum_sorted):
     dim = ps.shape[2]
     n_chunk = min(cell_b.size, CHUNKS)
@@ -125,7 +125,7 @@ def _stats_cells(keys, ps, ncell, cell_b, cell_lo, cell_hi, reach, d0, count_sor
         c_lo, c_hi = ch * cell_b.size // n_chunk, (ch + 1) * cell_b.size // n_chunk
         for c in range(c_lo, c_hi):
             bm = cell_b[c]
-            m = _stencil(keys[bm], ncell[bm], keys[bm, cell_lo[c]], reach, ranges)
+            m = stencil_ranges(keys[bm], ncell[bm], keys[bm, cell_lo[c]], reach, ranges)
             acc = np.empty(dim)
             for i in range(cell_lo[c], cell_hi[c]):
                 cnt = 0
@@ -148,7 +148,7 @@ def _stats_cells(keys, ps, ncell, cell_b, cell_lo, cell_hi, reach, d0, count_sor
                     sum_sorted[bm, i, k] = acc[k]
 
 
-@njit(parallel=True, **_OPTS)
+@njit(parallel=True, **OPTS)
 def _min_cells(keys, ps, ncell, cell_b, cell_lo, cell_hi, reach, cell_min):
     dim = ps.shape[2]
     n_chunk = min(cell_b.size, CHUNKS)
@@ -157,7 +157,7 @@ def _min_cells(keys, ps, ncell, cell_b, cell_lo, cell_hi, reach, cell_min):
         c_lo, c_hi = ch * cell_b.size // n_chunk, (ch + 1) * cell_b.size // n_chunk
         for c in range(c_lo, c_hi):
             bm = cell_b[c]
-            m = _stencil(keys[bm], ncell[bm], keys[bm, cell_lo[c]], reach, ranges)
+            m = stencil_ranges(keys[bm], ncell[bm], keys[bm, cell_lo[c]], reach, ranges)
             best = np.inf
             for i in range(cell_lo[c], cell_hi[c]):
                 for q in range(m):
@@ -172,7 +172,7 @@ def _min_cells(keys, ps, ncell, cell_b, cell_lo, cell_hi, reach, cell_min):
             cell_min[c] = best
 
 
-@njit(parallel=True, **_OPTS)
+@njit(parallel=True, **OPTS)
 def _extent(p, finite, ext):
     """Per member: are all coordinates finite, and the largest bounding-box side."""
     b_n, n, dim = p.shape
@@ -193,7 +193,7 @@ def _extent(p, finite, ext):
         ext[b] = e if ok else np.nan
 
 
-@njit(**_OPTS)
+@njit(**OPTS)
 def _member_min(cell_b, cell_min, out):
     for c in range(cell_b.size):
         v = cell_min[c]
@@ -201,7 +201,7 @@ def _member_min(cell_b, cell_min, out):
             out[cell_b[c]] = v
 
 
-@njit(parallel=True, **_OPTS)
+@njit(parallel=True, **OPTS)
 def _count_pairs_cells(keys, ps, ncell, cell_b, cell_lo, cell_hi, reach, r, counts):
     dim = ps.shape[2]
     n_chunk = min(cell_b.size, CHUNKS)
@@ -210,7 +210,7 @@ def _count_pairs_cells(keys, ps, ncell, cell_b, cell_lo, cell_hi, reach, r, coun
         c_lo, c_hi = ch * cell_b.size // n_chunk, (ch + 1) * cell_b.size // n_chunk
         for c in range(c_lo, c_hi):
             bm = cell_b[c]
-            m = _stencil(keys[bm], ncell[bm], keys[bm, cell_lo[c]], reach, ranges)
+            m = stencil_ranges(keys[bm], ncell[bm], keys[bm, cell_lo[c]], reach, ranges)
             cnt = 0
             for i in range(cell_lo[c], cell_hi[c]):
                 for q in range(m):
@@ -226,7 +226,7 @@ def _count_pairs_cells(keys, ps, ncell, cell_b, cell_lo, cell_hi, reach, r, coun
             counts[c] = cnt
 
 
-@njit(parallel=True, **_OPTS)
+@njit(parallel=True, **OPTS)
 def _fill_pairs_cells(keys, order, ps, ncell, cell_b, cell_lo, cell_hi, reach, r, offsets, out):
     dim = ps.shape[2]
     n_chunk = min(cell_b.size, CHUNKS)
@@ -235,7 +235,7 @@ def _fill_pairs_cells(keys, order, ps, ncell, cell_b, cell_lo, cell_hi, reach, r
         c_lo, c_hi = ch * cell_b.size // n_chunk, (ch + 1) * cell_b.size // n_chunk
         for c in range(c_lo, c_hi):
             bm = cell_b[c]
-            m = _stencil(keys[bm], ncell[bm], keys[bm, cell_lo[c]], reach, ranges)
+            m = stencil_ranges(keys[bm], ncell[bm], keys[bm, cell_lo[c]], reach, ranges)
             w = offsets[c]
             for i in range(cell_lo[c], cell_hi[c]):
                 for q in range(m):
@@ -257,7 +257,7 @@ def _fill_pairs_cells(keys, order, ps, ncell, cell_b, cell_lo, cell_hi, reach, r
 def repulsion_celllist(p: Array, edges: Array, a: Array, b: Array) -> Array:
     """Net repulsion ``Σ_{j: d_ij ≤ d_0} η(d_ij) f(d_ij) (p_i - p_j)/d_ij`` on every UAV,
     ``(..., N, dim)``, for the schedule table ``(edges, a, b)`` (``d_0 = edges[-1]``)."""
-    pb, _lead = _as_batch(p)
+    pb, _lead = as_batch(p)
     bn, n, dim = pb.shape
     out = np.zeros_like(pb)
     if n >= 2:
@@ -268,10 +268,10 @@ def repulsion_celllist(p: Array, edges: Array, a: Array, b: Array) -> Array:
         tab = (np.asarray(edges, np.float64), np.asarray(a, np.float64),
                np.asarray(b, np.float64), lut, inv_bw, d0, out_s)
         if dim == 2:
-            _repulsion_newton_2d(keys, ps, ncell, REACH, *tab)
+            repulsion_newton_2d(keys, ps, ncell, REACH, *tab)
         else:
             _repulsion_cells_3d(keys, ps, ncell, cb, clo, chi, REACH, *tab)
-        _unsort_vec(order, out_s, out)
+        unsort_vec(order, out_s, out)
     finite = np.empty(bn, dtype=np.bool_)
     _extent(pb, finite, np.empty(bn))
     out[~finite] = np.nan
@@ -281,7 +281,7 @@ def repulsion_celllist(p: Array, edges: Array, a: Array, b: Array) -> Array:
 def neighbour_stats_celllist(p: Array, d0: float) -> tuple[Array, Array]:
     """``(|R_i|, c_i)``: number and centroid of the UAVs within ``d_0`` of each UAV
     (``c_i = p_i`` when ``R_i`` is empty)."""
-    pb, lead = _as_batch(p)
+    pb, lead = as_batch(p)
     bn, n, _dim = pb.shape
     count = np.zeros((bn, n), dtype=np.int64)
     s = np.zeros_like(pb)
@@ -290,8 +290,8 @@ def neighbour_stats_celllist(p: Array, d0: float) -> tuple[Array, Array]:
         cnt_s = np.empty((bn, n), dtype=np.int64)
         sum_s = np.empty_like(pb)
         _stats_cells(keys, ps, ncell, cb, clo, chi, REACH, float(d0), cnt_s, sum_s)
-        _unsort_scalar(order, cnt_s, count)
-        _unsort_vec(order, sum_s, s)
+        unsort_scalar(order, cnt_s, count)
+        unsort_vec(order, sum_s, s)
     centroid = np.where(count[..., None] > 0, s / np.maximum(count, 1)[..., None], pb)
     return count.reshape((*lead, n)), centroid.reshape(p.shape)
 
@@ -311,7 +311,7 @@ def min_distance_celllist(p: Array) -> Array:
     pair within ``r`` is in adjacent cells); otherwise ``r`` grows 4-fold (the cells then stay
     sparse, since all pairs are farther apart than ``r/4``).
     """
-    pb, lead = _as_batch(p)
+    pb, lead = as_batch(p)
     bn, n, dim = pb.shape
     if n < 2:
         return np.full(lead, np.inf)
@@ -360,7 +360,7 @@ def min_distance_celllist(p: Array) -> Array:
 def neighbour_pairs_celllist(p: Array, r: float) -> Array:
     """All ordered pairs ``(b, i, j)``, ``i ≠ j``, with ``d_ij ≤ r``; ``(n_pairs, 3)`` int64,
     sorted lexicographically."""
-    pb, _ = _as_batch(p)
+    pb, _ = as_batch(p)
     bn, n, _dim = pb.shape
     if n < 2:
         return np.empty((0, 3), dtype=np.int64)

@@ -8,7 +8,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from uavswarm.kernels.common import _OPTS
+from uavswarm.kernels.common import OPTS
 
 Array = np.ndarray
 
@@ -30,14 +30,11 @@ def max_cells_per_axis(dim: int) -> int:
 
 
 # ============================================================================== cell list build
-@njit(**_OPTS)
-def _bin_member(p, r, limit, keys_out, order_out, ps_out, ncell_out):
-    """Bin one member ``p (N, dim)`` with search radius ``r``: fills sorted keys, the sorting
-    permutation, the sorted positions and cells per axis; returns the number of occupied cells
-    and the largest occupancy."""
+@njit(**OPTS)
+def _bounds(p, lo, hi):
+    """Bounding box of one member ``p (N, dim)``: ``lo_k = min_i p_ik``, ``hi_k = max_i p_ik``
+    into ``lo, hi``; returns whether every coordinate is finite."""
     n, dim = p.shape
-    lo = np.empty(dim)
-    hi = np.empty(dim)
     finite = True
     for k in range(dim):
         lo[k] = np.inf
@@ -51,6 +48,17 @@ def _bin_member(p, r, limit, keys_out, order_out, ps_out, ncell_out):
                 lo[k] = x
             if x > hi[k]:
                 hi[k] = x
+    return finite
+
+
+@njit(**OPTS)
+def _cell_keys(p, lo, hi, finite, r, limit, ncell_out):
+    """Cell keys ``(N,)`` of one member and the number of grid cells: side ``h = r·MARGIN``,
+    widened to ``(ext/limit)·MARGIN`` where the extent ``ext = max_k (hi_k - lo_k)`` would need
+    more than ``limit`` cells per axis; ``n_k = ⌊(hi_k - lo_k)/h⌋ + 1`` cells per axis (into
+    ``ncell_out``), ``c_k = min(⌊(p_ik - lo_k)/h⌋, n_k - 1)`` and key ``Σ_k c_k Π_{l>k} n_l``.
+    Coincident or non-finite members get one cell (every key 0)."""
+    n, dim = p.shape
     ext = 0.0
     if finite:
         for k in range(dim):
@@ -78,6 +86,14 @@ def _bin_member(p, r, limit, keys_out, order_out, ps_out, ncell_out):
     else:  # everything in one cell: exact brute force (coincident or non-finite)
         for k in range(dim):
             ncell_out[k] = 1
+    return keys, total
+
+
+@njit(**OPTS)
+def _sort_keys(keys, total, order_out):
+    """The stable sorting permutation of ``keys`` into ``order_out`` (sorted slot -> agent): a
+    counting sort over the ``total`` cells when ``total ≤ 2N + DENSE_SLACK``, else a merge sort."""
+    n = keys.size
     if total <= 2.0 * n + DENSE_SLACK:
         nt = np.int64(total)
         counts = np.zeros(nt + 1, dtype=np.int64)
@@ -93,12 +109,20 @@ def _bin_member(p, r, limit, keys_out, order_out, ps_out, ncell_out):
         order = np.argsort(keys, kind="mergesort")
         for s in range(n):
             order_out[s] = order[s]
+
+
+@njit(**OPTS)
+def _gather_sorted(p, keys, order, keys_out, ps_out):
+    """Keys and positions in sorted order (``keys_out[s] = keys[order[s]]``, ``ps_out[s] =
+    p[order[s]]``); returns the number of occupied cells (runs of equal keys) and the longest
+    run (the largest occupancy)."""
+    n, dim = p.shape
     n_occ = 0
     run = 0
     max_occ = 0
     prev = np.int64(-1)
     for s in range(n):
-        i = order_out[s]
+        i = order[s]
         kk = keys[i]
         keys_out[s] = kk
         for k in range(dim):
@@ -114,7 +138,21 @@ def _bin_member(p, r, limit, keys_out, order_out, ps_out, ncell_out):
     return n_occ, max_occ
 
 
-@njit(parallel=True, **_OPTS)
+@njit(**OPTS)
+def _bin_member(p, r, limit, keys_out, order_out, ps_out, ncell_out):
+    """Bin one member ``p (N, dim)`` with search radius ``r``: fills sorted keys, the sorting
+    permutation, the sorted positions and cells per axis; returns the number of occupied cells
+    and the largest occupancy (bounding box, cell keys, sort, gather)."""
+    dim = p.shape[1]
+    lo = np.empty(dim)
+    hi = np.empty(dim)
+    finite = _bounds(p, lo, hi)
+    keys, total = _cell_keys(p, lo, hi, finite, r, limit, ncell_out)
+    _sort_keys(keys, total, order_out)
+    return _gather_sorted(p, keys, order_out, keys_out, ps_out)
+
+
+@njit(parallel=True, **OPTS)
 def build_cells(p, r):
     """Cell lists of every batch member; ``r`` is a per-member search radius ``(B,)``.
 
@@ -155,7 +193,7 @@ def build_cells(p, r):
     return keys, order, ps, ncell, cell_b, cell_lo, cell_hi, max_occ
 
 
-@njit(**_OPTS)
+@njit(**OPTS)
 def band_items(keys, ncell, reach, phase):
     """The row bands of one phase of the 2-D Newton kernels: rows of every member are cut into
     bands of ``reach`` rows; phase 0 lists the even bands of all members, phase 1 the odd ones,
@@ -192,14 +230,14 @@ def band_items(keys, ncell, reach, phase):
     return item_b, item_r
 
 
-@njit(inline="always", **_OPTS)
+@njit(inline="always", **OPTS)
 def band_slots(kb, ncell_b, r0, reach):
     """Sorted slots ``[lo, hi)`` of the band of ``reach`` rows starting at row ``r0``."""
     r1 = min(r0 + reach, ncell_b[0])
     return _lower_bound(kb, r0 * ncell_b[1]), _lower_bound(kb, r1 * ncell_b[1])
 
 
-@njit(inline="always", **_OPTS)
+@njit(inline="always", **OPTS)
 def _lower_bound(a, x):
     lo = 0
     hi = a.size
@@ -212,8 +250,8 @@ def _lower_bound(a, x):
     return lo
 
 
-@njit(**_OPTS)
-def _stencil(keys_b, ncell_b, key, reach, ranges):
+@njit(**OPTS)
+def stencil_ranges(keys_b, ncell_b, key, reach, ranges):
     """Fill ``ranges`` with the sorted-slot ranges of the cells within ``reach`` cells (per axis)
     of cell ``key``: one contiguous range per row of the leading axes; returns how many."""
     dim = ncell_b.size
@@ -242,8 +280,10 @@ def _stencil(keys_b, ncell_b, key, reach, ranges):
 
 
 
-@njit(parallel=True, **_OPTS)
-def _unsort_vec(order, sorted_vals, out):
+@njit(parallel=True, **OPTS)
+def unsort_vec(order, sorted_vals, out):
+    """Back to UAV order: ``out[b, order[b, s], k] = sorted_vals[b, s, k]`` for sorted slot
+    ``s`` of member ``b`` (``order`` from :func:`build_cells`), parallel over the members."""
     b_n, n, dim = sorted_vals.shape
     for b in prange(b_n):
         for s in range(n):
@@ -252,8 +292,10 @@ def _unsort_vec(order, sorted_vals, out):
                 out[b, i, k] = sorted_vals[b, s, k]
 
 
-@njit(parallel=True, **_OPTS)
-def _unsort_scalar(order, sorted_vals, out):
+@njit(parallel=True, **OPTS)
+def unsort_scalar(order, sorted_vals, out):
+    """Back to UAV order: ``out[b, order[b, s]] = sorted_vals[b, s]`` (one value per UAV), as
+    :func:`unsort_vec`."""
     b_n, n = sorted_vals.shape
     for b in prange(b_n):
         for s in range(n):

@@ -4,6 +4,7 @@ of ``η(d)`` and batch reshaping."""
 from __future__ import annotations
 
 import os
+from typing import Any
 
 # libgomp's default active wait makes every parallel region cost tens of ms as soon as the cores
 # are shared (measured: 60 ms per call on a loaded 2-core machine, 0.1 ms passive).  Must be set
@@ -17,13 +18,15 @@ from uavswarm.fields import pair_weight
 
 Array = np.ndarray
 
-_OPTS = {"cache": True, "nogil": True, "error_model": "numpy"}
-_pair_law = njit(inline="always", **_OPTS)(pair_weight)
+OPTS: dict[str, Any] = {"cache": True, "nogil": True, "error_model": "numpy"}
+"""Compile options of the scalar kernels: cached, GIL released, NumPy's error model (``x/0``
+gives ``inf``/``NaN``, no exception), strict IEEE arithmetic (no fast-math)."""
+pair_law = njit(inline="always", **OPTS)(pair_weight)
 """The pair law :func:`uavswarm.fields.pair_weight`, compiled into every pair kernel."""
 
 
-@njit(inline="always", **_OPTS)
-def _eta(d, edges, a, b, lut, inv_bw):
+@njit(inline="always", **OPTS)
+def eta_lut(d, edges, a, b, lut, inv_bw):
     """``η(d)`` of a piecewise-affine schedule, segment ``k`` exactly as
     ``np.searchsorted(edges, d, "left")`` (``edges[k-1] < d ≤ edges[k]``): a look-up table on a
     grid finer than the narrowest segment gives the start, a short exact walk the answer."""
@@ -41,7 +44,7 @@ def _eta(d, edges, a, b, lut, inv_bw):
 
 
 def schedule_lut(edges: Array, max_size: int = 4096) -> tuple[Array, float]:
-    """Look-up table of :func:`_eta`: ``lut[t] = #{edges < t·w}`` on a grid of step ``w`` no
+    """Look-up table of :func:`eta_lut`: ``lut[t] = #{edges < t·w}`` on a grid of step ``w`` no
     wider than the narrowest segment (capped at ``max_size`` entries; the walk stays exact)."""
     edges = np.asarray(edges, np.float64)
     widths = np.diff(np.concatenate([[0.0], edges]))
@@ -50,7 +53,7 @@ def schedule_lut(edges: Array, max_size: int = 4096) -> tuple[Array, float]:
     return np.searchsorted(edges, grid, side="left").astype(np.int64), 1.0 / w
 
 
-def _as_batch_view(p: Array) -> tuple[Array, tuple[int, ...]]:
+def as_batch_view(p: Array) -> tuple[Array, tuple[int, ...]]:
     """``p`` as ``(B, N, dim)`` without copying where a view will do (the all-pairs kernels
     take strided arrays, so ``x[..., :2]`` is read in place)."""
     p = np.asarray(p, dtype=np.float64)
@@ -58,9 +61,9 @@ def _as_batch_view(p: Array) -> tuple[Array, tuple[int, ...]]:
     return p.reshape((int(np.prod(lead)), *p.shape[-2:])), lead
 
 
-def _as_batch(p: Array) -> tuple[Array, tuple[int, ...]]:
+def as_batch(p: Array) -> tuple[Array, tuple[int, ...]]:
     """``p`` as a C-contiguous ``(B, N, dim)`` array (the cell-list kernels)."""
-    pb, lead = _as_batch_view(p)
+    pb, lead = as_batch_view(p)
     return np.ascontiguousarray(pb), lead
 
 

@@ -38,7 +38,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from uavswarm.kernels.common import _pair_law
+from uavswarm.kernels.common import pair_law
 from uavswarm.kernels.trig import (
     TRIG_LIMIT,
     TRIG_OPTS,
@@ -49,7 +49,7 @@ from uavswarm.kernels.trig import (
     wrap_angle,
     wrap_angle_f32,
 )
-from uavswarm.kernels.vector import _eta_select
+from uavswarm.kernels.vector import eta_select
 
 LANES = 32
 """Batch members per block: enough for the compiler to vectorise the lane loops (at 8 it
@@ -71,7 +71,7 @@ def _law_p(fx, fy, th, sn, cs, thr, thr_prev, valid, k, k_omega, v_lo, v_max, om
 
 
 @njit(**TRIG_OPTS)
-def _laws_f64(n, bfx, bfy, bad, th, thp, val, pox, poy, k_a, k, k_omega, v_lo,
+def laws_f64(n, bfx, bfy, bad, th, thp, val, pox, poy, k_a, k, k_omega, v_lo,
               v_max, omega_max, deadband, tc, rx, ry, px, py, ov, ow, oal, oact):
     """The form-P laws of a block in float64 (the reference arithmetic; :func:`_law_p` with the
     branch-free ``sin``/``cos``/``atan2`` of :mod:`.trig`); the results go to the block's
@@ -100,9 +100,9 @@ def _laws_f64(n, bfx, bfy, bad, th, thp, val, pox, poy, k_a, k, k_omega, v_lo,
 
 
 @njit(**TRIG_OPTS)
-def _laws_f32(n, bfx, bfy, bad, th, thp, val, pox, poy, k_a, k, k_omega, v_lo,
+def laws_f32(n, bfx, bfy, bad, th, thp, val, pox, poy, k_a, k, k_omega, v_lo,
               v_max, omega_max, deadband, tc, rx, ry, px, py, ov, ow, oal, oact):
-    """The form-P laws of a block in float32 (``precision = "float32"``), :func:`_laws_f64`'s
+    """The form-P laws of a block in float32 (``precision = "float32"``), :func:`laws_f64`'s
     signature: the offset ``p_O - p`` and the heading wrapped to ``(-π, π]`` in float64 first
     (so far targets and large headings lose nothing), then the attraction and
     ``sin``/``cos``/``atan2``/``wrap`` in float32 (:func:`_laws_core_f32`); the results go to
@@ -185,7 +185,7 @@ def cluster_sample_lanes(p, theta, theta_r_prev, valid_prev, e, a, b, d0, proto3
                           float(k_a), float(k), float(k_omega), float(v_max), float(omega_max),
                           bool(v_nonneg), float(deadband), float(tc), f_rep_out, force_out,
                           vw_out, theta_r_out, alpha_out, active_out, dmin2_out,
-                          _laws_f64 if proto32 is None else _laws_f32)
+                          laws_f64 if proto32 is None else laws_f32)
 
 
 @njit(parallel=True, **TRIG_OPTS)
@@ -197,17 +197,17 @@ def _cluster_sample_lanes(p, theta, theta_r_prev, valid_prev, e, a, b, d0, proto
     specialisation per precision, each compiling only its own laws)."""
     n_blk = (p.shape[0] + LANES - 1) // LANES
     for blk in prange(n_blk):  # the block in a function of its own: numba compiles it once
-        _sample_block(blk, p, theta, theta_r_prev, valid_prev, e, a, b, d0, proto32, p_o, k_a,
+        sample_block(blk, p, theta, theta_r_prev, valid_prev, e, a, b, d0, proto32, p_o, k_a,
                       k, k_omega, v_max, omega_max, v_nonneg, deadband, tc, f_rep_out,
                       force_out, vw_out, theta_r_out, alpha_out, active_out, dmin2_out, laws)
 
 
 @njit(**TRIG_OPTS)
-def _sample_block(blk, p, theta, theta_r_prev, valid_prev, e, a, b, d0, proto32, p_o, k_a, k,
+def sample_block(blk, p, theta, theta_r_prev, valid_prev, e, a, b, d0, proto32, p_o, k_a, k,
                   k_omega, v_max, omega_max, v_nonneg, deadband, tc, f_rep_out, force_out,
                   vw_out, theta_r_out, alpha_out, active_out, dmin2_out, laws):
     """Block ``blk`` (members ``blk·LANES`` on) of :func:`cluster_sample_lanes`: load, pair
-    pass, ``laws`` (:func:`_laws_f64` or :func:`_laws_f32`), fix-up, store."""
+    pass, ``laws`` (:func:`laws_f64` or :func:`laws_f32`), fix-up, store."""
     b_n, n, _ = p.shape
     zero = d0 - d0
     one = d0 / d0  # of d0's dtype
@@ -279,7 +279,7 @@ def _sample_block(blk, p, theta, theta_r_prev, valid_prev, e, a, b, d0, proto32,
                 dy = yi[ln] - yj[ln]
                 d2 = dx * dx + dy * dy
                 d = np.sqrt(d2)  # keeps float32
-                w = _pair_law(_eta_select(d, e, a, b), one / d, inv_d0)
+                w = pair_law(eta_select(d, e, a, b), one / d, inv_d0)
                 w = w if d <= d0 else zero
                 fx = w * dx
                 fy = w * dy

@@ -8,18 +8,18 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from uavswarm.kernels.common import _OPTS
+from uavswarm.kernels.common import OPTS
 
 Array = np.ndarray
 
 # ============================================================================== fused stage kernels
-@njit(inline="always", **_OPTS)
+@njit(inline="always", **OPTS)
 def _wrap(a):
     """Wrap an angle to ``(-π, π]`` (as ``uavswarm.control.cruise.wrap``)."""
     return math.pi - (math.pi - a) % (2.0 * math.pi)
 
 
-@njit(parallel=True, **_OPTS)
+@njit(parallel=True, **OPTS)
 def cluster_step_p(f_rep, p, p_o, k_a, theta, theta_r_prev, valid_prev, k, k_omega, v_max,
                    omega_max, v_nonneg, deadband, tc, force_out, vw_out, theta_r_out, alpha_out,
                    active_out):
@@ -56,8 +56,8 @@ def cluster_step_p(f_rep, p, p_o, k_a, theta, theta_r_prev, valid_prev, k, k_ome
             active_out[b, i] = act
 
 
-@njit(inline="always", **_OPTS)
-def _rk4_unicycle(px, py, th, v, w, dx, dy, h, n_sub, s1, c1, sh, ch):
+@njit(inline="always", **OPTS)
+def rk4_unicycle(px, py, th, v, w, dx, dy, h, n_sub, s1, c1, sh, ch):
     """``n_sub`` RK4 steps of the unicycle from ``(px, py, th)`` with ``(v, ω)`` and the drift
     ``(dx, dy)`` held, given ``sin``/``cos`` of ``θ`` and of ``hω/2``: the stage headings by
     rotation (shared by :func:`_unicycle_rk4_one` and the lane kernels)."""
@@ -76,15 +76,15 @@ def _rk4_unicycle(px, py, th, v, w, dx, dy, h, n_sub, s1, c1, sh, ch):
     return px, py, th
 
 
-@njit(**_OPTS)
+@njit(**OPTS)
 def _unicycle_rk4_one(px, py, th, v, w, dx, dy, h, n_sub):  # pragma: no cover - compiled
     """One UAV of :func:`unicycle_rk4`: ``n_sub`` RK4 steps, the stage headings by rotation."""
     a = 0.5 * h * w
-    return _rk4_unicycle(px, py, th, v, w, dx, dy, h, n_sub, math.sin(th), math.cos(th),
+    return rk4_unicycle(px, py, th, v, w, dx, dy, h, n_sub, math.sin(th), math.cos(th),
                          math.sin(a), math.cos(a))
 
 
-@njit(parallel=True, **_OPTS)
+@njit(parallel=True, **OPTS)
 def unicycle_rk4(x, vw, dist, h, n_sub, out):
     """``n_sub`` classical RK4 steps of the unicycle ``ẋ = v cos θ + d_x``, ``ẏ = v sin θ + d_y``,
     ``θ̇ = ω`` with ``(v, ω)`` and the drift ``d`` held; ``x (B, N, 3)``, ``vw, dist (B, N, 2)``.
@@ -102,7 +102,7 @@ def unicycle_rk4(x, vw, dist, h, n_sub, out):
                 dist[b, i, 1], h, n_sub)
 
 
-@njit(**_OPTS)
+@njit(**OPTS)
 def _di_rk4(x, acc, b, i, dim, h, n_sub, out):  # pragma: no cover - compiled
     """``n_sub`` RK4 steps of ``ṗ = v``, ``v̇ = acc`` for UAV ``(b, i)``: the stages of
     :func:`uavswarm.models.rk4_step` (``k1 = (v, acc)``, ``k2 = k3 = (v + h acc/2, acc)``,
@@ -119,7 +119,7 @@ def _di_rk4(x, acc, b, i, dim, h, n_sub, out):  # pragma: no cover - compiled
         out[b, i, dim + a] = v
 
 
-@njit(parallel=True, **_OPTS)
+@njit(parallel=True, **OPTS)
 def double_integrator_rk4(x, acc, h, n_sub, out):
     """``n_sub`` classical RK4 steps of the double integrator ``ṗ = v``, ``v̇ = a + d`` with the
     total acceleration ``acc = a + d (B, N, dim)`` held; ``x (B, N, 2 dim)``.  The stages of
@@ -130,7 +130,7 @@ def double_integrator_rk4(x, acc, h, n_sub, out):
             _di_rk4(x, acc, b, i, dim, h, n_sub, out)
 
 
-@njit(parallel=True, **_OPTS)
+@njit(parallel=True, **OPTS)
 def mission_rk4(x, acc, vw, drift, cruise, h, n_sub, out):
     """``n_sub`` RK4 steps of the hybrid mission plant ``[x, y, v_x, v_y, θ]``, ``x (B, N, 5)``:
     members with ``cruise[b]`` move as the double integrator under ``acc (B, N, 2)`` (``θ``

@@ -28,10 +28,12 @@ cosine kernel's compensated sum relies on the order of its operations.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numba import njit
 
-TRIG_OPTS = {"cache": True, "nogil": True, "error_model": "numpy"}
+TRIG_OPTS: dict[str, Any] = {"cache": True, "nogil": True, "error_model": "numpy"}
 """Compile options of the kernels that inline these functions (no ``fastmath``)."""
 
 TRIG_LIMIT = 1.0e5

@@ -10,7 +10,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from uavswarm.kernels.stage import _rk4_unicycle
+from uavswarm.kernels.stage import rk4_unicycle
 from uavswarm.kernels.trig import SMALL_LIMIT, TRIG_LIMIT, TRIG_OPTS, sin_cos, sin_cos_small
 
 CHUNK = 256
@@ -53,13 +53,13 @@ def unicycle_rk4_lanes(x, vw, dist, h, n_sub, out):
             for u in range(nu):
                 s1, c1 = sin_cos(bt[u])
                 sh, ch = sin_cos_small(0.5 * h * bw[u])
-                bx[u], by[u], bt[u] = _rk4_unicycle(bx[u], by[u], bt[u], bv[u], bw[u], bdx[u],
+                bx[u], by[u], bt[u] = rk4_unicycle(bx[u], by[u], bt[u], bv[u], bw[u], bdx[u],
                                                     bdy[u], h, 4, s1, c1, sh, ch)
         else:  # other n_sub: the substeps looped, so this loop stays scalar (still exact)
             for u in range(nu):
                 s1, c1 = sin_cos(bt[u])
                 sh, ch = sin_cos_small(0.5 * h * bw[u])
-                bx[u], by[u], bt[u] = _rk4_unicycle(bx[u], by[u], bt[u], bv[u], bw[u], bdx[u],
+                bx[u], by[u], bt[u] = rk4_unicycle(bx[u], by[u], bt[u], bv[u], bw[u], bdx[u],
                                                     bdy[u], h, n_sub, s1, c1, sh, ch)
         for u in range(nu):
             of[u0 + u, 0] = bx[u]
@@ -70,7 +70,7 @@ def unicycle_rk4_lanes(x, vw, dist, h, n_sub, out):
             a = 0.5 * h * uf[u, 1]
             if abs(th) <= TRIG_LIMIT and abs(a) <= SMALL_LIMIT:
                 continue
-            of[u, 0], of[u, 1], of[u, 2] = _rk4_unicycle(
+            of[u, 0], of[u, 1], of[u, 2] = rk4_unicycle(
                 xf[u, 0], xf[u, 1], th, uf[u, 0], uf[u, 1], df[u, 0], df[u, 1], h, n_sub,
                 math.sin(th), math.cos(th), math.sin(a), math.cos(a))
 

@@ -32,23 +32,29 @@ Precision
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numba import njit, prange
 
-from uavswarm.kernels.cells import _stencil, band_items, band_slots
-from uavswarm.kernels.common import _pair_law
+from uavswarm.kernels.cells import band_items, band_slots, stencil_ranges
+from uavswarm.kernels.common import pair_law
 
 Array = np.ndarray
 
-_VEC_OPTS = {"cache": True, "nogil": True, "error_model": "numpy", "fastmath": {"reassoc"}}
+VEC_OPTS: dict[str, Any] = {"cache": True, "nogil": True, "error_model": "numpy",
+                            "fastmath": {"reassoc"}}
+"""Compile options of the vectorised kernels: :data:`uavswarm.kernels.common.OPTS` plus
+``fastmath={"reassoc"}`` (reductions reassociated into SIMD lanes; no ``contract``, so no
+fused multiply-add changes a pair's distance)."""
 
 TUPLE_TABLE = 16
 """Schedules with at most this many edges take the vectorised kernels (the paper's segmented
 schedule has 8, fixed and continuous 1); longer tables fall back to the scalar kernels."""
 
 
-@njit(inline="always", **_VEC_OPTS)
-def _eta_select(d, e, a, b):
+@njit(inline="always", **VEC_OPTS)
+def eta_select(d, e, a, b):
     """``η(d) = a_k + b_k d`` with ``k = #{e < d}`` (for ``d ≤ d_0``), branch free: a chain of
     selects over the tuple table (unrolled at compile time).  ``b = None`` stands for a
     piecewise-constant table (every ``b_k = 0``, as the paper's segmented schedule): numba
@@ -79,8 +85,8 @@ LANES = 16
 so the pair loop has no scalar remainder."""
 
 
-@njit(inline="always", **_VEC_OPTS)
-def _pairs_buffer(xi, yi, ti, nt, bx, by, bfx, bfy, bmn, e, a, b, d0, inv_d0, one, zero):
+@njit(inline="always", **VEC_OPTS)
+def pairs_buffer(xi, yi, ti, nt, bx, by, bfx, bfy, bmn, e, a, b, d0, inv_d0, one, zero):
     """Forces of UAV ``(xi, yi)`` with the candidates of a buffer (``bx, by``, padded with far
     slots): slots ``ti < t < nt`` count (the buffer starts at the UAV's own cell, so ``t ≤ ti``
     are the UAV itself and the ones before it, each pair once; ``t ≥ nt`` is padding).
@@ -95,7 +101,7 @@ def _pairs_buffer(xi, yi, ti, nt, bx, by, bfx, bfy, bmn, e, a, b, d0, inv_d0, on
         d2 = dx * dx + dy * dy
         d = np.sqrt(d2)  # keeps float32 (math.sqrt would promote to float64)
         inv = one / d
-        w = _pair_law(_eta_select(d, e, a, b), inv, inv_d0)
+        w = pair_law(eta_select(d, e, a, b), inv, inv_d0)
         live = (t > ti) & (t < nt)
         w = w if (d <= d0) & live else zero
         fx = w * dx
@@ -138,12 +144,12 @@ def dense_offsets(ncell: Array, n: int, slack: int = 1024) -> tuple[Array, int]:
     return np.where(dense, off, -1), int(size.sum())
 
 
-@njit(inline="always", **_VEC_OPTS)
+@njit(inline="always", **VEC_OPTS)
 def _stencil_rows(kb, starts, o, ncell_b, key, reach, ranges):
     """The stencil ranges of cell ``key`` (2-D): from the row pointers where the member has
-    them (``o ≥ 0``), else by binary search (:func:`uavswarm.kernels.cells._stencil`)."""
+    them (``o ≥ 0``), else by binary search (:func:`uavswarm.kernels.cells.stencil_ranges`)."""
     if o < 0:
-        return _stencil(kb, ncell_b, key, reach, ranges)
+        return stencil_ranges(kb, ncell_b, key, reach, ranges)
     nl = ncell_b[1]
     cl = key % nl
     rest = key // nl
@@ -158,7 +164,7 @@ def _stencil_rows(kb, starts, o, ncell_b, key, reach, ranges):
     return m
 
 
-@njit(inline="always", **_VEC_OPTS)
+@njit(inline="always", **VEC_OPTS)
 def _buffers(cap, like):
     """Candidate buffers of ``cap`` slots: coordinates, forces and minima of ``like``'s dtype,
     and the sorted slot of each candidate."""
@@ -167,7 +173,7 @@ def _buffers(cap, like):
             np.empty(cap, dtype=t), np.empty(cap, dtype=t), np.empty(cap, dtype=np.int64))
 
 
-@njit(parallel=True, **_VEC_OPTS)
+@njit(parallel=True, **VEC_OPTS)
 def repulsion_soa_2d(keys, xs, ys, ncell, starts, off, reach, e, a, b, d0, ox, oy, mn):
     """2-D repulsion over the cell list, each pair once (Newton's third law), SoA and branch
     free.  ``keys (B, N)`` sorted cell keys, ``xs, ys (B, N)`` sorted coordinates (float64 or
@@ -239,7 +245,7 @@ def repulsion_soa_2d(keys, xs, ys, ncell, starts, off, reach, e, a, b, d0, ox, o
                 vfy = bfy[:size]
                 vmn = bmn[:size]
                 for i in range(c_lo, c_hi):
-                    fx, fy = _pairs_buffer(xb[i], yb[i], i - c_lo, total, vx, vy, vfx, vfy,
+                    fx, fy = pairs_buffer(xb[i], yb[i], i - c_lo, total, vx, vy, vfx, vfy,
                                            vmn, e, a, b, d0, inv_d0, one, zero)
                     oxb[i] += fx
                     oyb[i] += fy
@@ -253,7 +259,7 @@ def repulsion_soa_2d(keys, xs, ys, ncell, starts, off, reach, e, a, b, d0, ox, o
 
 
 @njit(cache=True, nogil=True)
-def _unsort_soa(order, ox, oy, out):
+def unsort_soa(order, ox, oy, out):
     """``out[b, order[b, s]] = (ox[b, s], oy[b, s])`` as float64."""
     b_n, n = ox.shape
     for bm in range(b_n):  # serial: a memory-bound copy, not worth waking the threads
@@ -302,16 +308,16 @@ def field_2d(pb: Array, edges: Array, a: Array, b: Array, dtype: type = np.float
     mn = np.empty_like(xs)
     repulsion_soa_2d(keys, xs, ys, ncell, starts, off, REACH, e_t, a_t, b_t, t(d0), ox, oy, mn)
     out = np.empty(pb.shape)
-    _unsort_soa(order, ox, oy, out)
+    unsort_soa(order, ox, oy, out)
     return out, mn.min(axis=1).astype(np.float64), cells
 
 
-@njit(parallel=True, **_VEC_OPTS)
+@njit(parallel=True, **VEC_OPTS)
 def allpairs_soa_2d(p, lo, e, a, b, d0, out, dmin2):
     """Batches of small 2-D swarms (Monte-Carlo), all pairs: per member the coordinates
     ``p[m] - lo[m]`` go to SoA buffers of the kernel's dtype (that of ``d0``) padded to a
     multiple of 8, and every UAV runs the branch-free loop of
-    :func:`_pairs_buffer` over the UAVs after it (each pair once); ``out (B, N, 2)`` float64
+    :func:`pairs_buffer` over the UAVs after it (each pair once); ``out (B, N, 2)`` float64
     gets the repulsion, ``dmin2 (B,)`` the exact minimum squared distance.  ``p`` may be a
     strided view (``x[..., :2]``); parallel over the members."""
     b_n, n, _ = p.shape
@@ -335,7 +341,7 @@ def allpairs_soa_2d(p, lo, e, a, b, d0, out, dmin2):
                 bfy[t] = zero
                 bmn[t] = np.inf
             for i in range(n):
-                fx, fy = _pairs_buffer(bx[i], by[i], i, n, bx, by, bfx, bfy, bmn, e, a, b, d0,
+                fx, fy = pairs_buffer(bx[i], by[i], i, n, bx, by, bfx, bfy, bmn, e, a, b, d0,
                                        inv_d0, one, zero)
                 bfx[i] += fx
                 bfy[i] += fy
