@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import cProfile
 import pstats
+import sys
 import time
 
 from uavswarm.config import load_scenario
@@ -50,6 +51,10 @@ def _kernel_split(cfg, seeds: list[int], repeats: int = 3) -> None:
     x0 = run_scenario(cfg, seeds=seeds).result.x[:, 0]
     spent: dict[str, float] = {}
     originals = {name: getattr(kernels, name) for name in KERNELS}
+    # patched in the package and in the defining module (pairs.py imports the cache's kernels
+    # from uavswarm.kernels.cache at call time)
+    homes = [(name, (kernels, sys.modules[fn.__module__]))
+             for name, fn in originals.items()]
 
     def timed(name, fn):
         def call(*a):
@@ -60,8 +65,9 @@ def _kernel_split(cfg, seeds: list[int], repeats: int = 3) -> None:
         return call
 
     try:
-        for name, fn in originals.items():
-            setattr(kernels, name, timed(name, fn))
+        for name, mods in homes:
+            for mod in mods:
+                setattr(mod, name, timed(name, originals[name]))
         for prec in ("float64", "float32"):
             c = _cfg(cfg.time.duration, "auto", prec)
             _engine_run(c, x0)  # warm-up
@@ -75,8 +81,9 @@ def _kernel_split(cfg, seeds: list[int], repeats: int = 3) -> None:
                 print(f"{prec}: {total * per:.2f} ms per control period: {parts}, rest "
                       f"{(total - sum(spent.values())) * per:.2f}")
     finally:
-        for name, fn in originals.items():
-            setattr(kernels, name, fn)
+        for name, mods in homes:
+            for mod in mods:
+                setattr(mod, name, originals[name])
 
 
 if __name__ == "__main__":

@@ -34,60 +34,28 @@ repulsion, SoA, float64 or float32), :mod:`.lanes` (batches of small swarms with
 in SIMD lanes: the clustering stage's control sample), :mod:`.unicycle` (the unicycle's RK4
 and velocity for many UAVs, vectorised), :mod:`.cache` (compare and copy for the sample
 cache) and :mod:`.trig` (branch-free ``sin``/``cos``/``atan2``/``wrap`` that
-vectorise).  The drivers and kernels the layers above call are re-exported here (public names
-only); the shared compiled pieces (:data:`.common.OPTS`, :func:`.common.pair_law`,
-:func:`.common.eta_lut`, :func:`.cells.stencil_ranges`, ...) are imported from the module that
-defines them.  This package is the leaf layer beneath :mod:`uavswarm.pairs`: it imports only
-:mod:`uavswarm.fields` (the pair law).
+vectorise).  The drivers and kernels the layers above call through ``kernels.X`` are
+re-exported here (public names only); everything else -- the other drivers and the shared
+compiled pieces such as :data:`.common.OPTS`, :func:`.common.pair_law`, :func:`.common.eta_lut`
+and :func:`.cells.stencil_ranges` -- is imported from the module that defines it.  This package
+is the leaf layer beneath :mod:`uavswarm.pairs`: it imports only :mod:`uavswarm.fields` (the
+pair law).
 """
 
 from __future__ import annotations
 
-from uavswarm.kernels.allpairs import (
-    SMALL_TABLE,
-    min_distance_allpairs,
-    neighbour_stats_allpairs,
-    pair_distance_sums,
-    repulsion_allpairs,
-    too_close_later,
-)
 from uavswarm.kernels.cache import copy_into, same_contents
-from uavswarm.kernels.celllist import (
-    MAX_OCCUPANCY,
-    min_distance_celllist,
-    neighbour_pairs_celllist,
-    neighbour_stats_celllist,
-    repulsion_celllist,
-)
-from uavswarm.kernels.cells import (
-    CHUNKS,
-    DENSE_SLACK,
-    MARGIN,
-    REACH,
-    build_cells,
-    max_cells_per_axis,
-)
+from uavswarm.kernels.celllist import min_distance_celllist, repulsion_celllist
+from uavswarm.kernels.cells import REACH, build_cells
 from uavswarm.kernels.common import schedule_lut
 from uavswarm.kernels.lanes import LANES, cluster_sample_lanes
 from uavswarm.kernels.stage import cluster_step_p, double_integrator_rk4, mission_rk4, unicycle_rk4
-from uavswarm.kernels.unicycle import CHUNK, unicycle_rk4_lanes, unicycle_velocity_lanes
-from uavswarm.kernels.vector import (
-    TUPLE_TABLE,
-    allpairs_soa_2d,
-    cell_starts,
-    dense_offsets,
-    field_2d,
-    repulsion_soa_2d,
-    vector_table_ok,
-)
+from uavswarm.kernels.unicycle import unicycle_rk4_lanes, unicycle_velocity_lanes
+from uavswarm.kernels.vector import TUPLE_TABLE, allpairs_soa_2d, field_2d, vector_table_ok
 
 __all__ = [
-    "CHUNK", "CHUNKS", "DENSE_SLACK", "LANES", "MARGIN", "MAX_OCCUPANCY", "REACH", "SMALL_TABLE",
-    "TUPLE_TABLE", "allpairs_soa_2d", "build_cells", "cell_starts", "cluster_sample_lanes",
-    "cluster_step_p", "copy_into", "dense_offsets", "double_integrator_rk4", "field_2d",
-    "max_cells_per_axis", "min_distance_allpairs", "min_distance_celllist", "mission_rk4",
-    "neighbour_pairs_celllist", "neighbour_stats_allpairs", "neighbour_stats_celllist",
-    "pair_distance_sums", "repulsion_allpairs", "repulsion_celllist", "repulsion_soa_2d",
-    "same_contents", "schedule_lut", "too_close_later", "unicycle_rk4", "unicycle_rk4_lanes",
-    "unicycle_velocity_lanes", "vector_table_ok",
+    "LANES", "REACH", "TUPLE_TABLE", "allpairs_soa_2d", "build_cells", "cluster_sample_lanes",
+    "cluster_step_p", "copy_into", "double_integrator_rk4", "field_2d", "min_distance_celllist",
+    "mission_rk4", "repulsion_celllist", "same_contents", "schedule_lut", "unicycle_rk4",
+    "unicycle_rk4_lanes", "unicycle_velocity_lanes", "vector_table_ok",
 ]
