@@ -204,66 +204,92 @@ def _cluster_sample_lanes(p, theta, theta_r_prev, valid_prev, e, a, b, d0, proto
 
 @njit(**TRIG_OPTS)
 def sample_block(blk, p, theta, theta_r_prev, valid_prev, e, a, b, d0, proto32, p_o, k_a, k,
-                  k_omega, v_max, omega_max, v_nonneg, deadband, tc, f_rep_out, force_out,
-                  vw_out, theta_r_out, alpha_out, active_out, dmin2_out, laws):
-    """Block ``blk`` (members ``blk·LANES`` on) of :func:`cluster_sample_lanes`: load, pair
-    pass, ``laws`` (:func:`laws_f64` or :func:`laws_f32`), fix-up, store."""
+                 k_omega, v_max, omega_max, v_nonneg, deadband, tc, f_rep_out, force_out,
+                 vw_out, theta_r_out, alpha_out, active_out, dmin2_out, laws):
+    """Block ``blk`` (members ``blk·LANES`` on) of :func:`cluster_sample_lanes`: load
+    (:func:`_load_block`), pair pass (:func:`_pair_pass`), ``laws`` (:func:`laws_f64` or
+    :func:`laws_f32`), fix-up (:func:`_fix_up`), store (:func:`_store_block`)."""
     b_n, n, _ = p.shape
     zero = d0 - d0
     one = d0 / d0  # of d0's dtype
-    inv_d0 = one / d0
     v_lo = 0.0 if v_nonneg else -v_max
-    pox = p_o[0]
-    poy = p_o[1]
     m0 = blk * LANES
     m1 = min(m0 + LANES, b_n)
-    pair = np.full((4, n, LANES), zero)  # of d0's dtype; one allocation per block
+    pair = np.full((4, n, LANES), zero)  # of d0's dtype: coordinates, forces; one allocation
     bmn = np.full(LANES, one / zero)  # +inf of d0's dtype
-    bx = pair[0]  # pair-pass coordinates and forces
-    by = pair[1]
-    bfx = pair[2]
-    bfy = pair[3]
-    blk64 = np.empty((11, n, LANES))  # float64 state of the block, then the outputs
-    px = blk64[0]
-    py = blk64[1]
-    th = blk64[2]
-    thp = blk64[3]
-    val = blk64[4]
-    rx = blk64[5]  # outputs: repulsion, (v, ω), α_r, active (force, θ_r in px, py, thp)
-    ry = blk64[6]
-    ov = blk64[7]
-    ow = blk64[8]
-    oal = blk64[9]
-    oact = blk64[10]
-    lane = np.zeros((3, LANES))
-    lox = lane[0]  # the member's corner (float32: coordinates relative to it)
-    loy = lane[1]
-    bad = lane[2]  # NaN for a member holding a non-finite coordinate
+    # float64 state of the block, then the outputs: rows 0-4 p_x, p_y, θ, previous θ_r, valid;
+    # 5-10 repulsion (2), (v, ω), α_r, active (the force and θ_r overwrite rows 0, 1, 3)
+    blk64 = np.empty((11, n, LANES))
+    lane = np.zeros((3, LANES))  # the member's corner (float32: coordinates relative to it),
+    # and NaN for a member holding a non-finite coordinate
+    _load_block(p, theta, theta_r_prev, valid_prev, m0, blk64, lane)
+    if proto32 is not None:
+        _corners(blk64, lane)
+    _pair_pass(blk64, lane, pair, bmn, e, a, b, d0)
+    laws(n, pair[2], pair[3], lane[2], blk64[2], blk64[3], blk64[4], p_o[0], p_o[1], k_a, k,
+         k_omega, v_lo, v_max, omega_max, deadband, tc, blk64[5], blk64[6], blk64[0], blk64[1],
+         blk64[7], blk64[8], blk64[9], blk64[10])
+    _fix_up(blk64, theta_r_prev, valid_prev, m0, m1, k, k_omega, v_lo, v_max, omega_max,
+            deadband, tc)
+    _store_block(blk64, lane, bmn, m0, m1, f_rep_out, force_out, vw_out, theta_r_out,
+                 alpha_out, active_out, dmin2_out)
+
+
+@njit(inline="always", **TRIG_OPTS)
+def _load_block(p, theta, theta_r_prev, valid_prev, m0, blk64, lane):
+    """The block's members ``m0 + ln`` into the lanes of ``blk64`` (rows ``p_x, p_y, θ``,
+    previous ``θ_r``, valid as 0/1; lanes past the batch repeat its last member) and
+    ``lane[2, ln] = Σ_i (x_i·0 + y_i·0)``: 0, or NaN for a member with a non-finite
+    coordinate."""
+    b_n, n, _ = p.shape
     for ln in range(LANES):
-        m = min(m0 + ln, b_n - 1)  # lanes past the batch repeat its last member
+        m = min(m0 + ln, b_n - 1)
         s = 0.0
         for i in range(n):
             x = p[m, i, 0]
             y = p[m, i, 1]
-            s += x * 0.0 + y * 0.0  # NaN when the member holds a non-finite coordinate
-            px[i, ln] = x
-            py[i, ln] = y
-            th[i, ln] = theta[m, i]
-            thp[i, ln] = theta_r_prev[m, i]
-            val[i, ln] = 1.0 if valid_prev[m, i] else 0.0
-        bad[ln] = s
-        if proto32 is not None:
-            lx = np.inf
-            ly = np.inf
-            for i in range(n):
-                lx = min(lx, px[i, ln])
-                ly = min(ly, py[i, ln])
-            lox[ln] = lx if np.isfinite(lx) else 0.0
-            loy[ln] = ly if np.isfinite(ly) else 0.0
+            s += x * 0.0 + y * 0.0
+            blk64[0, i, ln] = x
+            blk64[1, i, ln] = y
+            blk64[2, i, ln] = theta[m, i]
+            blk64[3, i, ln] = theta_r_prev[m, i]
+            blk64[4, i, ln] = 1.0 if valid_prev[m, i] else 0.0
+        lane[2, ln] = s
+
+
+@njit(inline="always", **TRIG_OPTS)
+def _corners(blk64, lane):
+    """Each member's bounding-box corner ``(min_i x_i, min_i y_i)`` into ``lane[0], lane[1]``
+    (0 where not finite): the float32 pair pass takes coordinates relative to it."""
+    n = blk64.shape[1]
+    for ln in range(LANES):
+        lx = np.inf
+        ly = np.inf
+        for i in range(n):
+            lx = min(lx, blk64[0, i, ln])
+            ly = min(ly, blk64[1, i, ln])
+        lane[0, ln] = lx if np.isfinite(lx) else 0.0
+        lane[1, ln] = ly if np.isfinite(ly) else 0.0
+
+
+@njit(inline="always", **TRIG_OPTS)
+def _pair_pass(blk64, lane, pair, bmn, e, a, b, d0):
+    """The pair pass of a block in ``d0``'s dtype, each pair once, the lanes innermost:
+    coordinates ``p - corner`` into ``pair[0], pair[1]``, then for every ``i < j``
+    ``F_ij = w_ij (p_i - p_j)`` with ``w = η(d) f(d)/d`` for ``d ≤ d_0`` (else 0) added to
+    ``pair[2:4, i]`` and subtracted from ``pair[2:4, j]``; ``bmn`` the minimum ``d²``."""
+    n = blk64.shape[1]
+    zero = d0 - d0
+    one = d0 / d0
+    inv_d0 = one / d0
+    bx = pair[0]
+    by = pair[1]
+    bfx = pair[2]
+    bfy = pair[3]
     for i in range(n):
         for ln in range(LANES):
-            bx[i, ln] = px[i, ln] - lox[ln]
-            by[i, ln] = py[i, ln] - loy[ln]
+            bx[i, ln] = blk64[0, i, ln] - lane[0, ln]
+            by[i, ln] = blk64[1, i, ln] - lane[1, ln]
     for i in range(n):
         xi = bx[i]
         yi = by[i]
@@ -288,31 +314,46 @@ def sample_block(blk, p, theta, theta_r_prev, valid_prev, e, a, b, d0, proto32, 
                 fxj[ln] -= fx
                 fyj[ln] -= fy
                 bmn[ln] = d2 if d2 < bmn[ln] else bmn[ln]
-    laws(n, bfx, bfy, bad, th, thp, val, pox, poy, k_a, k, k_omega, v_lo, v_max, omega_max,
-         deadband, tc, rx, ry, px, py, ov, ow, oal, oact)
-    for i in range(n):  # scalar fix-up: headings beyond the polynomial's range
+
+
+@njit(inline="always", **TRIG_OPTS)
+def _fix_up(blk64, theta_r_prev, valid_prev, m0, m1, k, k_omega, v_lo, v_max, omega_max,
+            deadband, tc):
+    """Scalar fix-up of the members ``m0 ≤ m < m1``: headings beyond the polynomial's range
+    (``|θ| > TRIG_LIMIT``, and non-finite ones) get :func:`_law_p` with the C library's
+    ``sin``/``cos``."""
+    n = blk64.shape[1]
+    for i in range(n):
         for ln in range(m1 - m0):
-            t = th[i, ln]
+            t = blk64[2, i, ln]
             if abs(t) <= TRIG_LIMIT:
                 continue
-            v, w, al, act = _law_p(px[i, ln], py[i, ln], t, math.sin(t), math.cos(t),
-                                   thp[i, ln], theta_r_prev[m0 + ln, i],
+            v, w, al, act = _law_p(blk64[0, i, ln], blk64[1, i, ln], t, math.sin(t),
+                                   math.cos(t), blk64[3, i, ln], theta_r_prev[m0 + ln, i],
                                    valid_prev[m0 + ln, i], k, k_omega, v_lo, v_max,
                                    omega_max, deadband, tc)
-            ov[i, ln] = v
-            ow[i, ln] = w
-            oal[i, ln] = al
-            oact[i, ln] = 1.0 if act else 0.0
+            blk64[7, i, ln] = v
+            blk64[8, i, ln] = w
+            blk64[9, i, ln] = al
+            blk64[10, i, ln] = 1.0 if act else 0.0
+
+
+@njit(inline="always", **TRIG_OPTS)
+def _store_block(blk64, lane, bmn, m0, m1, f_rep_out, force_out, vw_out, theta_r_out,
+                 alpha_out, active_out, dmin2_out):
+    """The outputs of the members ``m0 ≤ m < m1`` from the lanes; ``dmin2 = bmn + bad·0``
+    (NaN for a member with a non-finite coordinate)."""
+    n = blk64.shape[1]
     for ln in range(m1 - m0):
         m = m0 + ln
         for i in range(n):
-            f_rep_out[m, i, 0] = rx[i, ln]
-            f_rep_out[m, i, 1] = ry[i, ln]
-            force_out[m, i, 0] = px[i, ln]
-            force_out[m, i, 1] = py[i, ln]
-            vw_out[m, i, 0] = ov[i, ln]
-            vw_out[m, i, 1] = ow[i, ln]
-            theta_r_out[m, i] = thp[i, ln]
-            alpha_out[m, i] = oal[i, ln]
-            active_out[m, i] = oact[i, ln] > 0.0
-        dmin2_out[m] = np.float64(bmn[ln]) + bad[ln] * 0.0
+            f_rep_out[m, i, 0] = blk64[5, i, ln]
+            f_rep_out[m, i, 1] = blk64[6, i, ln]
+            force_out[m, i, 0] = blk64[0, i, ln]
+            force_out[m, i, 1] = blk64[1, i, ln]
+            vw_out[m, i, 0] = blk64[7, i, ln]
+            vw_out[m, i, 1] = blk64[8, i, ln]
+            theta_r_out[m, i] = blk64[3, i, ln]
+            alpha_out[m, i] = blk64[9, i, ln]
+            active_out[m, i] = blk64[10, i, ln] > 0.0
+        dmin2_out[m] = np.float64(bmn[ln]) + lane[2, ln] * 0.0
