@@ -40,7 +40,7 @@ def _loop(xi, yi, ti, nt, bx, by, bfx, bfy, bmn, e, a, b, d0, reps):
     inv_d0 = one / d0
     for _ in range(reps):
         fx, _fy = pairs_buffer(xi, yi, ti, nt, bx, by, bfx, bfy, bmn, e, a, b, d0, inv_d0,
-                                one, s)
+                               one, s)
         s += fx
     return s
 

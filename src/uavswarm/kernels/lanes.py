@@ -72,7 +72,7 @@ def _law_p(fx, fy, th, sn, cs, thr, thr_prev, valid, k, k_omega, v_lo, v_max, om
 
 @njit(**TRIG_OPTS)
 def laws_f64(n, bfx, bfy, bad, th, thp, val, pox, poy, k_a, k, k_omega, v_lo,
-              v_max, omega_max, deadband, tc, rx, ry, px, py, ov, ow, oal, oact):
+             v_max, omega_max, deadband, tc, rx, ry, px, py, ov, ow, oal, oact):
     """The form-P laws of a block in float64 (the reference arithmetic; :func:`_law_p` with the
     branch-free ``sin``/``cos``/``atan2`` of :mod:`.trig`); the results go to the block's
     output buffers (``px, py`` the force, ``thp`` the bearing ``θ_r``)."""
@@ -101,7 +101,7 @@ def laws_f64(n, bfx, bfy, bad, th, thp, val, pox, poy, k_a, k, k_omega, v_lo,
 
 @njit(**TRIG_OPTS)
 def laws_f32(n, bfx, bfy, bad, th, thp, val, pox, poy, k_a, k, k_omega, v_lo,
-              v_max, omega_max, deadband, tc, rx, ry, px, py, ov, ow, oal, oact):
+             v_max, omega_max, deadband, tc, rx, ry, px, py, ov, ow, oal, oact):
     """The form-P laws of a block in float32 (``precision = "float32"``), :func:`laws_f64`'s
     signature: the offset ``p_O - p`` and the heading wrapped to ``(-π, π]`` in float64 first
     (so far targets and large headings lose nothing), then the attraction and

@@ -81,7 +81,7 @@ def _unicycle_rk4_one(px, py, th, v, w, dx, dy, h, n_sub):  # pragma: no cover -
     """One UAV of :func:`unicycle_rk4`: ``n_sub`` RK4 steps, the stage headings by rotation."""
     a = 0.5 * h * w
     return rk4_unicycle(px, py, th, v, w, dx, dy, h, n_sub, math.sin(th), math.cos(th),
-                         math.sin(a), math.cos(a))
+                        math.sin(a), math.cos(a))
 
 
 @njit(parallel=True, **OPTS)

@@ -54,13 +54,13 @@ def unicycle_rk4_lanes(x, vw, dist, h, n_sub, out):
                 s1, c1 = sin_cos(bt[u])
                 sh, ch = sin_cos_small(0.5 * h * bw[u])
                 bx[u], by[u], bt[u] = rk4_unicycle(bx[u], by[u], bt[u], bv[u], bw[u], bdx[u],
-                                                    bdy[u], h, 4, s1, c1, sh, ch)
+                                                   bdy[u], h, 4, s1, c1, sh, ch)
         else:  # other n_sub: the substeps looped, so this loop stays scalar (still exact)
             for u in range(nu):
                 s1, c1 = sin_cos(bt[u])
                 sh, ch = sin_cos_small(0.5 * h * bw[u])
                 bx[u], by[u], bt[u] = rk4_unicycle(bx[u], by[u], bt[u], bv[u], bw[u], bdx[u],
-                                                    bdy[u], h, n_sub, s1, c1, sh, ch)
+                                                   bdy[u], h, n_sub, s1, c1, sh, ch)
         for u in range(nu):
             of[u0 + u, 0] = bx[u]
             of[u0 + u, 1] = by[u]

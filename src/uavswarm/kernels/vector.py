@@ -225,20 +225,8 @@ def repulsion_soa_2d(keys, xs, ys, ncell, starts, off, reach, e, a, b, d0, ox, o
                 if size > cap:
                     cap = 2 * size
                     bx, by, bfx, bfy, bmn, bj = _buffers(cap, xs)
-                u = 0
-                for q in range(m):
-                    for j in range(max(ranges[q, 0], c_lo), ranges[q, 1]):
-                        bx[u] = xb[j]
-                        by[u] = yb[j]
-                        bj[u] = j
-                        u += 1
-                for t in range(size):
-                    if t >= total:
-                        bx[t] = far
-                        by[t] = far
-                    bfx[t] = zero
-                    bfy[t] = zero
-                    bmn[t] = np.inf
+                _fill_buffer(xb, yb, ranges, m, c_lo, total, size, far, zero, bx, by, bfx, bfy,
+                             bmn, bj)
                 vx = bx[:size]
                 vy = by[:size]
                 vfx = bfx[:size]
@@ -246,16 +234,44 @@ def repulsion_soa_2d(keys, xs, ys, ncell, starts, off, reach, e, a, b, d0, ox, o
                 vmn = bmn[:size]
                 for i in range(c_lo, c_hi):
                     fx, fy = pairs_buffer(xb[i], yb[i], i - c_lo, total, vx, vy, vfx, vfy,
-                                           vmn, e, a, b, d0, inv_d0, one, zero)
+                                          vmn, e, a, b, d0, inv_d0, one, zero)
                     oxb[i] += fx
                     oyb[i] += fy
-                for t in range(total):
-                    j = bj[t]
-                    oxb[j] += bfx[t]
-                    oyb[j] += bfy[t]
-                    if bmn[t] < mnb[j]:
-                        mnb[j] = bmn[t]
+                _add_back(bj, bfx, bfy, bmn, total, oxb, oyb, mnb)
                 c_lo = c_hi
+
+
+@njit(inline="always", **VEC_OPTS)
+def _fill_buffer(xb, yb, ranges, m, c_lo, total, size, far, zero, bx, by, bfx, bfy, bmn, bj):
+    """The candidates of a cell into the buffer: slots ``j ≥ c_lo`` of the ``m`` stencil
+    ranges (``total`` of them; coordinates into ``bx, by``, sorted slot into ``bj``), then up to
+    ``size`` the far padding; forces zero and minima ``+inf`` in all ``size`` slots."""
+    u = 0
+    for q in range(m):
+        for j in range(max(ranges[q, 0], c_lo), ranges[q, 1]):
+            bx[u] = xb[j]
+            by[u] = yb[j]
+            bj[u] = j
+            u += 1
+    for t in range(size):
+        if t >= total:
+            bx[t] = far
+            by[t] = far
+        bfx[t] = zero
+        bfy[t] = zero
+        bmn[t] = np.inf
+
+
+@njit(inline="always", **VEC_OPTS)
+def _add_back(bj, bfx, bfy, bmn, total, oxb, oyb, mnb):
+    """The buffer's forces and minima back to the candidates' sorted slots, once per cell:
+    ``o[bj_t] += bf_t``, ``mn[bj_t] = min(mn[bj_t], bmn_t)`` for ``t < total``."""
+    for t in range(total):
+        j = bj[t]
+        oxb[j] += bfx[t]
+        oyb[j] += bfy[t]
+        if bmn[t] < mnb[j]:
+            mnb[j] = bmn[t]
 
 
 @njit(cache=True, nogil=True)
@@ -342,7 +358,7 @@ def allpairs_soa_2d(p, lo, e, a, b, d0, out, dmin2):
                 bmn[t] = np.inf
             for i in range(n):
                 fx, fy = pairs_buffer(bx[i], by[i], i, n, bx, by, bfx, bfy, bmn, e, a, b, d0,
-                                       inv_d0, one, zero)
+                                      inv_d0, one, zero)
                 bfx[i] += fx
                 bfy[i] += fy
             best = np.inf
