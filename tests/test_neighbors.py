@@ -41,8 +41,10 @@ SCHEDULES = [("fixed", {}), ("continuous", {}), ("segmented", {"rule": "A"}),
              ("segmented", {"n": 60})]  # 61 edges: the look-up-table path of the kernels
 
 
-def _layout(kind: str, rng: np.random.Generator, b: int, n: int, dim: int, d0: float
-            ) -> np.ndarray:
+def layout(kind: str, rng: np.random.Generator, b: int, n: int, dim: int, d0: float
+           ) -> np.ndarray:
+    """Positions ``(b, n, dim)`` of one of :data:`KINDS` (random, clustered, near-coincident,
+    huge extent, lattice at the cut-off and segment edges), for cut-off ``d0``."""
     if kind == "random":
         return rng.uniform(-1, 1, (b, n, dim)) * rng.uniform(0.5, 8.0) * d0
     if kind == "clustered":
@@ -86,10 +88,10 @@ def cases(draw: st.DrawFn, max_n: int = 90) -> tuple[np.ndarray, object]:
         d0 = 7.5
     sch = make_schedule(name, d0=d0, **params)
     rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
-    return _layout(kind, rng, b, n, dim, sch.d0), sch
+    return layout(kind, rng, b, n, dim, sch.d0), sch
 
 
-def _force_scale(p: np.ndarray, sch) -> np.ndarray:
+def force_scale(p: np.ndarray, sch) -> np.ndarray:
     """``Σ_j |F_ij|`` per UAV: the size of the terms a net force sums (for the rounding bound)."""
     with np.errstate(invalid="ignore", divide="ignore"):
         pf = pair_repulsion(p, sch)
@@ -112,7 +114,7 @@ def test_repulsion_identical(case) -> None:
     p, sch = case
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         want = ALL.repulsion(p, sch)
-        scale = _force_scale(p, sch)
+        scale = force_scale(p, sch)
     got = CELL.repulsion(p, sch)
     assert got.shape == want.shape
     np.testing.assert_array_equal(np.isnan(got), np.isnan(want))
@@ -375,7 +377,7 @@ def test_compiled_allpairs_identical(case) -> None:
     comp = backends["compiled_allpairs"]
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         want = ALL.repulsion(p, sch)
-        scale = _force_scale(p, sch)
+        scale = force_scale(p, sch)
     got = comp.repulsion(p, sch)
     np.testing.assert_array_equal(np.isnan(got), np.isnan(want))
     ok = ~np.isnan(want)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from hypothesis import given
 
-from test_neighbors import KINDS, SETTINGS, _force_scale, _layout, cases
+from test_neighbors import KINDS, SETTINGS, cases, force_scale, layout
 from uavswarm.fields import khatib_weight, make_schedule
 from uavswarm.pairs import PairField, backends
 
@@ -22,7 +22,7 @@ def _check_against_allpairs(p: np.ndarray, sch, backend: str) -> None:
     field = PairField(sch, backend=backend)
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         want = ALL.repulsion(p, sch)
-        scale = _force_scale(p, sch)
+        scale = force_scale(p, sch)
         want_min = ALL.min_distance(p)
     got = field.repulsion(p)
     got_min = field.min_distance(p)
@@ -42,7 +42,7 @@ def test_vector_path_matches_allpairs(backend, kind) -> None:
     rng = np.random.default_rng(KINDS.index(kind))
     for sch in (make_schedule("segmented"), make_schedule("fixed")):
         n = 300 if backend == "celllist" else 40
-        _check_against_allpairs(_layout(kind, rng, 2, n, 2, sch.d0), sch, backend)
+        _check_against_allpairs(layout(kind, rng, 2, n, 2, sch.d0), sch, backend)
 
 
 @pytest.mark.slow
@@ -109,7 +109,7 @@ def test_float32_error() -> None:
     f64 = PairField(sch, backend="celllist").repulsion(p)
     f32 = PairField(sch, backend="celllist", precision="float32").repulsion(p)
     err = np.linalg.norm(f32 - f64, axis=-1)[0]
-    scale = _force_scale(p, sch)[0]
+    scale = force_scale(p, sch)[0]
     jump = np.max(np.abs(np.diff(sch.a))) * np.max(
         khatib_weight(sch.edges[:-1], make_schedule("fixed", eta0=1.0)) * sch.edges[:-1])
     assert np.all(err <= 1e-4 * scale + jump), float(np.max(err - 1e-4 * scale))
