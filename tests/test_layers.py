@@ -174,7 +174,7 @@ def test_public_api_resolves_and_importing_it_loads_nothing():
 
 def test_pair_law_is_written_once():
     # the compiled kernels use the very function the NumPy code calls
-    assert kernels._pair_law.py_func is fields.pair_weight
+    assert kernels.common.pair_law.py_func is fields.pair_weight
     pattern = re.compile(r"\(\s*inv\w*\s*-\s*(inv_d0|1\.0\s*/\s*d0)\s*\)|"
                          r"khatib_f\([^)]*\)\s*/\s*d|\binv\s*\*\s*inv\s*\*\s*inv\b")
     hits = [f"{p.relative_to(SRC)}:{i}" for p in SRC.rglob("*.py")
