@@ -13,7 +13,10 @@ against the public API only (``import uavswarm as us``).
 * baseline ``apf_alignment``: the same law as a baseline method (``stage = "baseline"``,
   ``baseline.name = "apf_alignment"``), so it also appears in ``uavswarm compare``;
 * metric ``mean_speed`` (in ``metrics.json`` as ``final_mean_speed``) and summary entry
-  ``peak_speed`` (the largest UAV speed over the run).
+  ``peak_speed`` (the largest UAV speed over the run);
+* compare scenario ``example_small`` (6 UAVs near ``p_O``, 10 s), for a quick
+  ``uavswarm compare --plugin examples.plugin --methods apf_alignment,apf
+  --metrics final_mean_speed,final_C_bar --scenarios example_small``.
 
 Use it from the repository root (the current directory is on the plug-in import path)::
 
@@ -142,3 +145,12 @@ def mean_speed(v: Array) -> Array:
 def peak_speed(ctx: us.Context) -> dict[str, Array]:
     """The largest UAV speed over the whole run, per member."""
     return {"peak_speed": np.nanmax(np.linalg.norm(ctx.v, axis=-1), axis=(-1, -2))}
+
+
+# ----------------------------------------------------------------------------- compare scenario
+us.registries.compare_scenarios.register("example_small", us.CompareScenario(
+    "example_small", "6 UAVs in a 14 m square about p_O, at rest, 10 s (example plug-in)",
+    {"n_agents": 6, "initial": {"center": [0.0, 0.0], "side": 14.0, "speed": 0.0,
+                                "heading": "random"},
+     "time": {"duration": 10.0}, "metrics": {"cluster_radius": 10.0},
+     "disturbance": {"wind_accel": [0.0, 0.0], "wind_drift": [0.0, 0.0]}}, "near"))

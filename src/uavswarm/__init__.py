@@ -56,12 +56,15 @@ _WHERE: dict[str, str] = {
     "LawParams": "uavswarm.reaching", "Strict": "uavswarm.params",
     "PairField": "uavswarm.pairs", "attraction": "uavswarm.fields",
     "Context": "uavswarm.sim.summary", "Metric": "uavswarm.metrics",
+    "CompareScenario": "uavswarm.studies.compare", "CompareMetric": "uavswarm.studies.compare",
 }
 
 __all__ = [
     "ApfController",
     "Baseline",
     "BaselineParams",
+    "CompareMetric",
+    "CompareScenario",
     "ConfigError",
     "Context",
     "Controller",
@@ -153,3 +156,4 @@ if TYPE_CHECKING:  # what a type checker and an IDE see
         register_summary,
     )
     from uavswarm.stages import Mission, Stage
+    from uavswarm.studies.compare import CompareMetric, CompareScenario
