@@ -1,6 +1,6 @@
 # uavswarm -- the two commands of the README, and the rest.
 #   make mission   set up .venv and run the paper mission (results and plots in out/)
-#   make test      set up .venv and run the default test suite (< 5 min on 2 cores)
+#   make test      set up .venv, check the layer contract and the types, run the default tests
 PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
@@ -19,6 +19,8 @@ mission: $(STAMP)
 	$(BIN)/uavswarm run --preset paper-mission --out out
 
 test: $(STAMP)
+	$(BIN)/lint-imports
+	$(BIN)/python -m mypy
 	$(BIN)/python -m pytest -q
 
 test-slow: $(STAMP)
