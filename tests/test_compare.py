@@ -57,13 +57,13 @@ def test_every_pair_resolves_to_its_config_and_the_sweep_round_trips() -> None:
         "smc_clrco", "smc_exponential", "smc_sat", "smc_super_twisting"}
 
 
-def test_the_former_fixed_tables_read_the_registries() -> None:
+def test_the_tables_read_the_registries() -> None:
     # (other tests may have registered baselines or metrics in this process: keys compared)
-    assert list(C.METHODS) == list(C.method_table()) and C.METHODS["paper"].kinds == C.WHOLE
-    assert C.SCENARIOS == C.scenario_table()
-    assert C.METRICS[0] == ("final_C_bar", "C̄ = 1/mean d_ij (final)", "1/m", "high")
-    assert C.METRIC_KEYS == list(C.metric_table()) and C.METRIC_KEYS[:24] == list(
-        C.compare_metrics)
+    assert C.method_table()["paper"].kinds == C.WHOLE
+    assert set(C.scenario_table()) == set(C.compare_scenarios.names())
+    first = next(iter(C.metric_table().values())).row()
+    assert first == ("final_C_bar", "C̄ = 1/mean d_ij (final)", "1/m", "high")
+    assert list(C.metric_table())[:24] == list(C.compare_metrics)
 
 
 def test_failure_reasons() -> None:

@@ -122,11 +122,13 @@ def compare_page(out: Path) -> Page:
     import pandas as pd
     import plotly.graph_objects as go
 
-    from uavswarm.studies.compare import METHODS, METRICS
+    from uavswarm.studies.compare import method_table, metric_table
 
+    methods_by_key = method_table()
     meta = json.loads((out / "compare.json").read_text())
     table = pd.read_csv(out / "comparison.csv")
-    labels = {k: lab + (f" [{unit}]" if unit else "") for k, lab, unit, _ in METRICS}
+    labels = {k: lab + (f" [{unit}]" if unit else "")
+              for k, lab, unit, _ in (m.row() for m in metric_table().values())}
     html = FigureHtml()
     sections = []
     lead = [f"{meta['cases']} cases ({len(meta['methods'])} methods, "
@@ -137,7 +139,7 @@ def compare_page(out: Path) -> Page:
             continue
         methods = [m for m in meta["methods"] if m in set(sc["method"])]
         status = {m: sc[sc["method"] == m].iloc[0] for m in methods}
-        head = ["metric", *[METHODS[m].label if m in METHODS else m for m in methods]]
+        head = ["metric", *[methods_by_key[m].label if m in methods_by_key else m for m in methods]]
         rows = [["status", *[("FAIL" if status[m]["status"] == "FAIL"
                               else f"PASS ({int(status[m]['seeds'])} seeds)") for m in methods]]]
         fails = [f"{m}: {status[m]['fail_reason']}" for m in methods

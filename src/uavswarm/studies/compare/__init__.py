@@ -24,8 +24,6 @@ and :mod:`~uavswarm.studies.compare.plots`.
 
 from __future__ import annotations
 
-from typing import Any
-
 from uavswarm.studies.compare.analysis import (
     FAIL,
     SWEEP_DIR,
@@ -72,18 +70,3 @@ __all__ = [
     "run_compare", "scenario_table", "select", "summary_metric", "summary_table", "sweep_toml",
     "traj_extras", "unknown_name", "winner_summary", "winners",
 ]
-
-
-def __getattr__(name: str) -> Any:
-    """The former fixed tables, now read live from the registries: ``METHODS`` and
-    ``SCENARIOS`` (key -> entry), ``METRICS`` (``(key, label, unit, better)`` rows) and
-    ``METRIC_KEYS``."""
-    if name == "METHODS":
-        return method_table()
-    if name == "SCENARIOS":
-        return scenario_table()
-    if name == "METRICS":
-        return [m.row() for m in metric_table().values()]
-    if name == "METRIC_KEYS":
-        return list(metric_table())
-    raise AttributeError(f"module 'uavswarm.studies.compare' has no attribute {name!r}")
