@@ -51,7 +51,8 @@ _WHERE: dict[str, str] = {
     "Unicycle": "uavswarm.plants", "MissionPlant": "uavswarm.plants",
     "Controller": "uavswarm.control.base", "ControllerBase": "uavswarm.control.base",
     "StageContext": "uavswarm.control.base", "Stage": "uavswarm.stages",
-    "Mission": "uavswarm.stages", "Baseline": "uavswarm.control.baselines",
+    "Mission": "uavswarm.stages", "StageSpec": "uavswarm.stages",
+    "MissionSpec": "uavswarm.stages", "Baseline": "uavswarm.control.baselines",
     "BaselineParams": "uavswarm.control.baselines", "ApfController": "uavswarm.control.apf",
     "LawParams": "uavswarm.reaching", "Strict": "uavswarm.params",
     "PairField": "uavswarm.pairs", "attraction": "uavswarm.fields",
@@ -75,6 +76,7 @@ __all__ = [
     "Metric",
     "Mission",
     "MissionPlant",
+    "MissionSpec",
     "PairField",
     "Plant",
     "PlantBase",
@@ -85,6 +87,7 @@ __all__ = [
     "Scenario",
     "Stage",
     "StageContext",
+    "StageSpec",
     "Strict",
     "Unicycle",
     "__version__",
@@ -155,5 +158,5 @@ if TYPE_CHECKING:  # what a type checker and an IDE see
         aggregate,
         register_summary,
     )
-    from uavswarm.stages import Mission, Stage
+    from uavswarm.stages import Mission, MissionSpec, Stage, StageSpec
     from uavswarm.studies.compare import CompareMetric, CompareScenario

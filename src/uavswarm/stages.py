@@ -20,6 +20,9 @@ a switch rule ``switch(params, ctx)`` and a hand-off ``handoff(plant, x, members
 built-in ``mission``: ``cruise`` then ``cluster``, table ``[mission]``).  The summary's stage
 masks and the recorded ``stage`` signal come from these entries, not from string compares.
 
+:class:`StageSpec` and :class:`MissionSpec` are the protocols: every member the config, the
+mission and the summary read; the registry checks an entry against them when it is registered.
+
 Register a stage::
 
     stages.register("mine", Stage("mine", plant="double_integrator", command="acceleration",
@@ -31,7 +34,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, Literal, Protocol, runtime_checkable
 
 import numpy as np
 from pydantic import BaseModel, Field
@@ -94,7 +97,79 @@ class Mission:
             object.__setattr__(self, "table", self.name)
 
 
-stages: Registry[Stage | Mission] = Registry("stage")
+@runtime_checkable
+class StageSpec(Protocol):
+    """Every member of a stage entry that the config, the mission and the summary read
+    (:class:`Stage` is the implementation; see its fields for the meanings and defaults)."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def plant(self) -> str: ...
+    @property
+    def command(self) -> str: ...
+    @property
+    def controller(self) -> ControllerFactory: ...
+    @property
+    def reads(self) -> str: ...
+    @property
+    def signals(self) -> Mapping[str, str]: ...
+    @property
+    def cruise_metrics(self) -> bool: ...
+    @property
+    def dims(self) -> tuple[int, ...]: ...
+    @property
+    def params(self) -> type[BaseModel] | None: ...
+    @property
+    def table(self) -> str | None: ...
+
+
+@runtime_checkable
+class MissionSpec(Protocol):
+    """Every member of a mission entry that the config and the mission read (:class:`Mission`
+    is the implementation)."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def stages(self) -> tuple[str, ...]: ...
+    @property
+    def plant(self) -> str: ...
+    @property
+    def switch(self) -> Callable[[Any, StageContext], Callable[..., Array]]: ...
+    @property
+    def handoff(self) -> Callable[[Plant, Array, Array, StageContext], Edit]: ...
+    @property
+    def command(self) -> str: ...
+    @property
+    def dims(self) -> tuple[int, ...]: ...
+    @property
+    def params(self) -> type[BaseModel] | None: ...
+    @property
+    def table(self) -> str | None: ...
+
+
+STAGE_MEMBERS = ("name", "plant", "command", "controller", "reads", "signals",
+                 "cruise_metrics", "dims", "params", "table")
+MISSION_MEMBERS = ("name", "stages", "plant", "switch", "handoff", "command", "dims", "params",
+                   "table")
+
+
+def stage_entry(name: str, entry: Any) -> Stage | Mission:
+    """The registry's ``make``: ``entry`` if it is a :class:`Stage` or :class:`Mission` (or has
+    every member of :class:`StageSpec` / :class:`MissionSpec`), else a ``TypeError`` naming
+    what it lacks -- at registration, not when a run first reads the member."""
+    if isinstance(entry, Stage | Mission):
+        return entry
+    members = MISSION_MEMBERS if hasattr(entry, "stages") else STAGE_MEMBERS
+    missing = [m for m in members if not hasattr(entry, m)]
+    if missing:
+        raise TypeError(f"stage {name!r}: {type(entry).__name__} lacks {', '.join(missing)} "
+                        "(register a uavswarm.Stage or uavswarm.Mission)")
+    return entry  # type: ignore[no-any-return]
+
+
+stages: Registry[Stage | Mission] = Registry("stage", make=stage_entry)
 
 
 CRUISE_SIGNALS = {"s": "vector", "a_cmd": "vector", "u": "vector", "p_ref": "vector",
