@@ -185,3 +185,13 @@ def test_pair_law_is_written_once():
 def _line_of(text: str) -> int:
     lines = (SRC / "fields.py").read_text().splitlines()
     return next(i for i, line in enumerate(lines, 1) if text in line)
+
+
+def test_version_answers_before_typer_or_numpy_load():
+    # the CPU time is measured in benchmarks/bench_startup.py; here: what it loads
+    code = ("import sys; sys.argv = ['uavswarm', '--version']; from uavswarm.cli import main; "
+            "main(); print(sorted({m.split('.')[0] for m in sys.modules} & "
+            "{'numpy', 'scipy', 'typer', 'rich', 'pydantic', 'numba'}))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.splitlines()
+    assert out[0].startswith("uavswarm ") and out[1] == "[]", out
