@@ -11,6 +11,7 @@ index, ``dp = p_j - p_i``, ``dv = v_j - v_i``; the rows are bit-identical (teste
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numba import njit, prange
@@ -19,7 +20,7 @@ from uavswarm import kernels as _core  # noqa: F401  (sets OMP_WAIT_POLICY befor
 
 Array = np.ndarray
 
-_OPTS = {"cache": True, "nogil": True, "error_model": "numpy"}
+_OPTS: dict[str, Any] = {"cache": True, "nogil": True, "error_model": "numpy"}
 
 
 def _sense(p: Array, v: Array, r: float, k: int, rows: Array, nearest: Array,

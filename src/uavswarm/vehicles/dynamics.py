@@ -27,6 +27,7 @@ the quaternion renormalised and the rotor speeds clipped.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numba import njit, prange
@@ -58,7 +59,7 @@ from uavswarm.vehicles.params import (
 
 Array = np.ndarray
 N_BODY = 17
-_OPTS = {"cache": True, "nogil": True, "error_model": "numpy"}
+_OPTS: dict[str, Any] = {"cache": True, "nogil": True, "error_model": "numpy"}
 
 
 @njit(inline="always", **_OPTS)
