@@ -160,7 +160,7 @@ def fixed(*, eta0: float = 1.0, d0: float = 14.3, **_: object) -> PiecewiseAffin
                            description=f"eta = {eta0:g}")
 
 
-SEGMENT_RULES: dict[str, Callable[[Array, float, float, float], Array]] = {
+SEGMENT_RULES: dict[str, Callable[[Array, Array, float, float], Array]] = {
     # rule -> eta_k from (d_k, k, eta0, d_s); theory.md §2.1: Eq. 44 and the Table 2 candidates
     "A": lambda dk, k, eta0, ds: eta0 * dk / dk[-1],
     "B": lambda dk, k, eta0, ds: eta0 * k / k[-1],

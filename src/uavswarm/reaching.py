@@ -122,7 +122,7 @@ def power(s: Array, *, k: float, alpha: float) -> Array:
     return -k * np.abs(s) ** alpha * np.sign(s)
 
 
-def clrco_divisor(s: Array, delta: float, beta: float) -> Array:
+def clrco_divisor(s: float | Array, delta: float, beta: float) -> float | Array:
     """Auxiliary function of CL-RCO, Eq. (26), reconstructed [R-med]:
     ``N(s) = δ + (1 - δ) exp(-β |s|)``."""
     return delta + (1.0 - delta) * np.exp(-beta * np.abs(s))
