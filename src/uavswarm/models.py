@@ -31,7 +31,7 @@ def unicycle_rhs(x: Array, u: Array, d: Array) -> Array:
     return np.stack([v * np.cos(th) + d[..., 0], v * np.sin(th) + d[..., 1], u[..., 1]], axis=-1)
 
 
-def saturate_norm(a: Array, a_max: float) -> Array:
+def saturate_norm(a: Array, a_max: float | Array) -> Array:
     """Norm saturation ``a · min(1, a_max/||a||)`` along the last axis (keeps the direction)."""
     n = np.linalg.norm(a, axis=-1, keepdims=True)
     scale = np.minimum(1.0, a_max / np.maximum(n, 1e-300))

@@ -26,7 +26,6 @@ from __future__ import annotations
 import inspect
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from functools import cache
 from typing import Any, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
@@ -120,7 +119,7 @@ def require_plant(obj: Any, name: str) -> Plant:
     if missing:
         raise TypeError(f"plant {name!r} ({type(obj).__qualname__}) lacks {', '.join(missing)}"
                         "; subclass uavswarm.PlantBase for the optional members")
-    return obj  # type: ignore[no-any-return]
+    return obj
 
 
 def owner_of(cls: type, attr: str) -> type | None:
@@ -128,14 +127,22 @@ def owner_of(cls: type, attr: str) -> type | None:
     return next((k for k in cls.__mro__ if attr in vars(k)), None)
 
 
-@cache
+_SERVES: dict[type, bool] = {}
+"""Cache of :func:`kernel_serves` by class (a dict: ``functools.cache`` cannot be typed for a
+class argument)."""
+
+
 def kernel_serves(cls: type) -> bool:
     """Whether ``cls``'s ``compiled_substeps`` computes ``cls``'s ``rhs``: the class that
-    defines the kernel is the class that defines the ``rhs`` in use, or a subclass of it."""
-    kern, rhs = owner_of(cls, "compiled_substeps"), owner_of(cls, "rhs")
-    if kern is None or rhs is None or vars(kern)["compiled_substeps"] is None:
-        return False
-    return issubclass(kern, rhs)
+    defines the kernel is the class that defines the ``rhs`` in use, or a subclass of it
+    (cached per class)."""
+    if cls not in _SERVES:
+        kern, rhs = owner_of(cls, "compiled_substeps"), owner_of(cls, "rhs")
+        if kern is None or rhs is None or vars(kern)["compiled_substeps"] is None:
+            _SERVES[cls] = False
+        else:
+            _SERVES[cls] = issubclass(kern, rhs)
+    return _SERVES[cls]
 
 
 class PlantBase:
