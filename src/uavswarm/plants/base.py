@@ -26,7 +26,7 @@ from __future__ import annotations
 import inspect
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any, ClassVar, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 from pydantic import BaseModel
@@ -85,15 +85,25 @@ class Plant(Protocol):
     * ``record_extras(x, u)``: ``{name: (B, N, ...)}`` written beside the state; default none.
     """
 
-    name: str
-    dim: int
-    n_x: int
-    n_d: int
-    command: str
-    position_cols: slice
-    velocity_cols: slice | None
-    heading_col: int | None
-    extras: Mapping[str, str]
+    # read-only members: a plant gives each as a field, a class constant or a property
+    @property
+    def name(self) -> str: ...
+    @property
+    def dim(self) -> int: ...
+    @property
+    def n_x(self) -> int: ...
+    @property
+    def n_d(self) -> int: ...
+    @property
+    def command(self) -> str: ...
+    @property
+    def position_cols(self) -> slice: ...
+    @property
+    def velocity_cols(self) -> slice | None: ...
+    @property
+    def heading_col(self) -> int | None: ...
+    @property
+    def extras(self) -> Mapping[str, str]: ...
 
     def init(self, x0: Mapping[str, Array]) -> Array: ...
     def advance(self, x: Array, u: Any, d: Array, Tc: float) -> Array: ...
@@ -149,14 +159,27 @@ class PlantBase:
     """Defaults of the :class:`Plant` members from the column slices (subclasses set the
     attributes and write ``init`` and ``rhs`` or ``advance``)."""
 
-    name: str
-    dim: int
-    n_x: int
-    n_d: int
-    command: str
-    position_cols: slice
-    velocity_cols: slice | None = None
-    heading_col: int | None = None
+    if TYPE_CHECKING:  # read-only to the checker: a subclass gives each as a dataclass
+        # field, a class constant or a property (the annotations alone have no runtime effect)
+        @property
+        def name(self) -> str: ...
+        @property
+        def dim(self) -> int: ...
+        @property
+        def n_x(self) -> int: ...
+        @property
+        def n_d(self) -> int: ...
+        @property
+        def command(self) -> str: ...
+        @property
+        def position_cols(self) -> slice: ...
+        @property
+        def velocity_cols(self) -> slice | None: ...
+        @property
+        def heading_col(self) -> int | None: ...
+    else:
+        velocity_cols = None
+        heading_col = None
     extras: ClassVar[Mapping[str, str]] = {}
     compiled_substeps: ClassVar[Callable[..., Array] | None] = None
 

@@ -41,7 +41,7 @@ class DoubleIntegrator(PlantBase):
     command: ClassVar[str] = "acceleration"
 
     @property
-    def n_x(self) -> int:  # type: ignore[override]
+    def n_x(self) -> int:
         return 2 * self.dim
 
     @property
@@ -50,11 +50,11 @@ class DoubleIntegrator(PlantBase):
         return self.dim
 
     @property
-    def position_cols(self) -> slice:  # type: ignore[override]
+    def position_cols(self) -> slice:
         return slice(0, self.dim)
 
     @property
-    def velocity_cols(self) -> slice:  # type: ignore[override]
+    def velocity_cols(self) -> slice:
         return slice(self.dim, 2 * self.dim)
 
     def init(self, x0: Mapping[str, Array]) -> Array:

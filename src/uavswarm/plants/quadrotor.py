@@ -23,7 +23,7 @@ import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from pydantic import Field, field_validator
@@ -129,11 +129,19 @@ class VehiclePlant(PlantBase):
         return dataclasses.replace(self, command=command)
 
     @property
-    def n_d(self) -> int:  # type: ignore[override]
+    def n_d(self) -> int:
         return 4 if self.command == "hybrid" else 2
 
     def n_inner(self, Tc: float) -> int:
         return max(1, round(Tc * self.inner_rate))
+
+    if TYPE_CHECKING:  # the state layout and inner step, given by each subclass
+        def init_state(self, p0: Array, v0: Array, theta0: Array) -> Array: ...
+        def body_of(self, x: Array) -> Array: ...
+        def state_of(self, body: Array, x: Array) -> Array: ...
+        def positions3(self, body: Array) -> Array: ...
+        def inner(self, body: Array, ref: Array, wind: Array, acc: Array, dt: float
+                  ) -> tuple[Array, Array]: ...
 
     def init(self, x0: Mapping[str, Array]) -> Array:
         """At altitude ``z_0``, level, at rest vertically, with the horizontal velocity and
