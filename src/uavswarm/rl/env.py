@@ -28,6 +28,7 @@ def render_episode(venv: SwarmVectorEnv) -> Array:
     """The paths so far (:func:`uavswarm.viz.plots.plot_trajectories` of the recorded episode)
     as an RGB array ``(H, W, 3)``."""
     import matplotlib.pyplot as plt
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     from uavswarm.io.trajectory import to_dataset
     from uavswarm.rl.policy import episode_run
@@ -39,8 +40,10 @@ def render_episode(venv: SwarmVectorEnv) -> Array:
         sig["stage"] = ep.stage
     run = episode_run(venv, sig)
     fig = plot_trajectories(to_dataset(run))
-    fig.canvas.draw()
-    rgb = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+    canvas = fig.canvas
+    assert isinstance(canvas, FigureCanvasAgg)  # uavswarm.viz.plots selects the Agg backend
+    canvas.draw()
+    rgb = np.asarray(canvas.buffer_rgba())[..., :3].copy()
     plt.close(fig)
     return rgb
 
@@ -115,7 +118,9 @@ class SwarmParallelEnv(ParallelEnv):
     def state(self) -> Array:
         """The global state: every UAV's plant state, flattened (``[x, y, v_x, v_y]`` per UAV
         for double integrators, ``[x, y, θ]`` unicycles, ``[x, y, v_x, v_y, θ]`` mission)."""
-        return np.nan_to_num(self.vector.x[0].reshape(-1))
+        x = self.vector.x
+        assert x is not None, "call reset() first"
+        return np.nan_to_num(x[0].reshape(-1))
 
     def render(self) -> Array | None:
         if self.render_mode is None:

@@ -90,6 +90,7 @@ def nearest_within(p: Array, k: int, r: float, d: Array | None = None) -> tuple[
         return idx, dist
     if n <= DENSE_NEIGHBOURS_MAX_N:
         d = pair_distances(p) if d is None else d
+        assert d is not None  # pair_distances gives them up to DENSE_NEIGHBOURS_MAX_N agents
         if k_eff < n - 1:  # the k smallest first, then sorted (by distance, then index)
             part = np.argpartition(d, k_eff - 1, axis=-1)[..., :k_eff]
             dpart = np.take_along_axis(d, part, axis=-1)
@@ -145,6 +146,7 @@ def observe(layout: Layout, p: Array, v: Array, p_o: Array, r: float,
     out[..., dim:2 * dim] = v
     i = 2 * dim
     if layout.heading:
+        assert heading is not None, "this layout observes headings"
         out[..., i] = np.cos(heading)
         out[..., i + 1] = np.sin(heading)
         i += 2

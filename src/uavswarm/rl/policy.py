@@ -36,7 +36,7 @@ from uavswarm.sim.mission import (
     schedule_of,
     stage_of,
 )
-from uavswarm.stages import CLUSTER_SIGNALS, CRUISE_SIGNALS, stage_names, stages
+from uavswarm.stages import CLUSTER_SIGNALS, CRUISE_SIGNALS, Stage, stage_names, stages
 
 Array = np.ndarray
 
@@ -65,6 +65,7 @@ class ObservedField:
         return False
 
     def _pairs(self) -> tuple[Array, Array, Array]:
+        assert self.dp is not None and self.mask is not None, "call see() first"
         diff = -self.dp  # p_i - p_k, the sign of uavswarm.fields.pair_geometry
         d = np.sqrt(np.sum(diff**2, axis=-1))
         return diff, np.where(self.mask, d, np.inf), self.mask
@@ -78,6 +79,7 @@ class ObservedField:
     def neighbour_stats(self, p: Array) -> tuple[Array, Array]:
         """``(|R_i|, c_i)`` of the observed repelling set ``{k : d_k ≤ d_0}``."""
         _, d, mask = self._pairs()
+        assert self.dp is not None  # _pairs checked it
         within = mask & (d <= self.d0)
         count = within.sum(axis=-1)
         mean_dp = np.einsum("...k,...kd->...d", within.astype(float), self.dp)
@@ -101,9 +103,11 @@ class PaperPolicy:
         self.p_o = np.asarray(cfg.field.p_o, float)
         self.Tc = cfg.time.Tc
         self.field = ObservedField(schedule_of(cfg))
-        self.cruise = (controller_of(cfg, stages["cruise"], self.field)
+        cruise, cluster = stages["cruise"], stages["cluster"]
+        assert isinstance(cruise, Stage) and isinstance(cluster, Stage)  # stages, no missions
+        self.cruise = (controller_of(cfg, cruise, self.field)
                        if self.task in ("cruise", "mission") else None)
-        self.cluster = (controller_of(cfg, stages["cluster"], self.field)
+        self.cluster = (controller_of(cfg, cluster, self.field)
                         if self.task in ("cluster", "mission") else None)
         self.reset()
 
@@ -122,11 +126,14 @@ class PaperPolicy:
         t = self.k * self.Tc
         self.k += 1
         if self.task == "cruise":
+            assert self.cruise is not None  # built for the cruise and mission tasks
             if self.state is None:
                 self.state = self.cruise.init(p, v)
             a, self.state, self.signals = self.cruise.step(self.state, t, p, v)
             return a
+        assert theta is not None  # the cluster and mission layouts observe headings
         if self.task == "cluster":
+            assert self.cluster is not None  # built for the cluster and mission tasks
             if self.state is None:
                 self.state = self.cluster.init(p, theta)
             vw, self.state, self.signals = self.cluster.step(self.state, t, p, theta)
@@ -138,6 +145,7 @@ class PaperPolicy:
         (forgetting the previous bearing then), with the signals of ``uavswarm run``'s
         mission."""
         b, n, _ = p.shape
+        assert self.cruise is not None and self.cluster is not None  # both built for a mission
         if self.state is None:
             self.state = {"cruise": self.cruise.init(p, v), "cluster": self.cluster.init(p, theta),
                           "stage": np.zeros(b, dtype=int)}

@@ -199,6 +199,7 @@ class SwarmVectorEnv:
 
     def _start(self, members: Array) -> None:
         """Draw new episodes for ``members`` from the next unused seeds and sample them."""
+        assert self.x is not None  # allocated by reset()
         noisy = self.disturbance.is_random
         for m in members:
             s = self._next_seed
@@ -213,10 +214,17 @@ class SwarmVectorEnv:
             self.switch_time[m] = np.nan
         self._sample(members)
 
+    def _rng(self, m: int) -> np.random.Generator:
+        """Member ``m``'s disturbance stream (there is one whenever the disturbance is random)."""
+        rng = self.rngs[m]
+        assert rng is not None
+        return rng
+
     # ------------------------------------------------------------------ sample-time events
     def _sample(self, members: Array) -> None:
         """Gusts due, the stage hand-off, the minimum distance and the measured positions of
         ``members`` at their current sample (the order of :func:`uavswarm.sim.engine.simulate`)."""
+        assert self.x is not None  # allocated by reset()
         t = self.k * self.Tc
         if self.gusts:
             for m in members:
@@ -231,7 +239,7 @@ class SwarmVectorEnv:
         std = self.disturbance.position_noise_std
         if std > 0:
             for m in members:
-                self.p_meas[m] = pos[m] + std * self.rngs[m].standard_normal(
+                self.p_meas[m] = pos[m] + std * self._rng(m).standard_normal(
                     (self.n_agents, self.dim))
         else:
             self.p_meas[members] = pos[members]
@@ -265,6 +273,7 @@ class SwarmVectorEnv:
         """Members whose UAVs are all within ``r_switch`` of ``p_O`` (from the second sample on,
         as in ``uavswarm run``) switch to the cluster stage with ``θ = atan2(v_y, v_x)``
         (towards ``p_O`` when at rest)."""
+        assert self.x is not None  # allocated by reset()
         sel = np.zeros(self.num_envs, bool)
         sel[members] = True
         dist = np.linalg.norm(self.x[..., :2] - self.p_o, axis=-1)
@@ -281,6 +290,7 @@ class SwarmVectorEnv:
         """Velocities ``(B, N, dim)``: the double-integrator state, or ``v_cmd h(θ)`` of the
         command being held on a unicycle."""
         x = self.x
+        assert x is not None, "call reset() first"
         if self.cfg.stage == "cruise":
             return x[..., self.dim:]
         if self.cfg.stage == "cluster":
@@ -292,6 +302,7 @@ class SwarmVectorEnv:
         """Headings ``(B, N)``: the unicycle's ``θ``; in the cruise stage of a mission the
         direction of the velocity."""
         x = self.x
+        assert x is not None, "call reset() first"
         if self.cfg.stage == "cluster":
             return x[..., 2]
         if self.cfg.stage == "mission":
@@ -333,8 +344,8 @@ class SwarmVectorEnv:
         u_n = self._normalised(a)
         d = self.d_const
         if np.any(self.noise_std > 0):
-            d = d + self.noise_std * np.stack([r.standard_normal((n, self.plant.n_d))
-                                               for r in self.rngs])
+            d = d + self.noise_std * np.stack([self._rng(m).standard_normal((n, self.plant.n_d))
+                                               for m in range(b)])
         p_before = self.plant.positions(self.x).copy()
         with np.errstate(all="ignore"):
             self.x = self.plant.advance(self.x, self.command(a), d, self.Tc)
@@ -373,6 +384,7 @@ class SwarmVectorEnv:
 
     # ------------------------------------------------------------------ record
     def _snapshot(self) -> tuple[Array, Array, Array, Array]:
+        assert self.x is not None  # allocated by reset()
         return self.x.copy(), self.min_distance.copy(), self.velocities(), self.stage.copy()
 
     def episode(self) -> Episode:

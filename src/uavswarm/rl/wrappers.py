@@ -8,7 +8,7 @@ and ends are those of :class:`~uavswarm.rl.vector.SwarmVectorEnv`.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -23,7 +23,8 @@ Array = np.ndarray
 class CentralisedSwarmEnv(gym.Env):
     """One controller for the whole swarm of ``cfg`` (scenario, TOML path or ``preset=``)."""
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"]}
+    # declared as gymnasium.Env declares it (an instance attribute, not a ClassVar)
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"]}  # noqa: RUF012
 
     def __init__(self, cfg: Scenario | str | Path | None = None, *, preset: str | None = None,
                  overrides: list[str] | None = None, render_mode: str | None = None) -> None:

@@ -148,6 +148,7 @@ def disturbance_of(cfg: Scenario, plant: Plant) -> Disturbance:
     dc = cfg.disturbance
     acc = list(dc.wind_accel) if dc.wind_accel is not None else [0.0] * cfg.dim
     drift = list(dc.wind_drift) if dc.wind_drift is not None else [0.0, 0.0]
+    std: float | tuple[float, ...]
     if plant.command == "acceleration":
         wind, std = acc, dc.accel_noise_std
     elif plant.command == "unicycle":
@@ -212,10 +213,11 @@ def plant_of(cfg: Scenario, entry: Stage | Mission | None = None) -> Plant:
     return plant
 
 
-def controller_of(cfg: Scenario, stage: Stage, field: PairField) -> Controller:
+def controller_of(cfg: Scenario, stage: Stage, field: Any) -> Controller:
     """The controller of ``stage`` from its validated table, the scenario's
-    :class:`~uavswarm.control.base.StageContext` and the pair field; checked against the
-    :class:`~uavswarm.control.base.Controller` contract."""
+    :class:`~uavswarm.control.base.StageContext` and the pair field (a :class:`PairField`, or a
+    stand-in answering the controllers' pair queries, as :class:`uavswarm.rl.policy.ObservedField`);
+    checked against the :class:`~uavswarm.control.base.Controller` contract."""
     ctrl = stage.controller(cfg.stage_params(stage), cfg.stage_context(), field)
     return require_controller(ctrl, stage.name)
 
