@@ -84,7 +84,7 @@ def require_controller(obj: Any, stage: str) -> Controller:
         raise ConfigError(f"stage {stage!r}: controller {type(obj).__name__} lacks "
                           f"{', '.join(missing)}; subclass uavswarm.ControllerBase for the "
                           "defaults of the optional members")
-    return obj  # type: ignore[no-any-return]
+    return obj
 
 
 @dataclass(frozen=True)

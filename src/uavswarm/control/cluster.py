@@ -182,10 +182,12 @@ class ClusterController(ControllerBase):
         if table is not None:
             f_rep = np.empty(p.shape)
             dmin2 = np.empty(shape[0])
+            edges, a, b, d0, proto32 = table
             kernels.cluster_sample_lanes(
-                p, theta, state["theta_r"], state["valid"], *table, p_o, float(self.k_a),
-                self.k, self.k_omega, self.v_max, self.omega_max, self.v_nonneg,
-                self.force_deadband, self.Tc, f_rep, force, vw, theta_r, alpha_r, active, dmin2)
+                p, theta, state["theta_r"], state["valid"], edges, a, b, d0, proto32, p_o,
+                float(self.k_a), self.k, self.k_omega, self.v_max, self.omega_max,
+                self.v_nonneg, self.force_deadband, self.Tc, f_rep, force, vw, theta_r,
+                alpha_r, active, dmin2)
             self.field.remember(p, Sample(f_rep, np.sqrt(dmin2)))
         else:
             f_rep = self.field.repulsion(p)

@@ -13,7 +13,8 @@ Step per control sample ``t_k`` (all arrays ``(B, N, dim)``):
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import dataclasses
+from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
@@ -37,7 +38,7 @@ def equilibrium_reference(p_o: Array, f_rep: Array, k_a: float) -> Array:
 
 
 def governor_acceleration(p_d: Array, p_r: Array, v_r: Array, omega_f: float, zeta: float,
-                          v_cruise: float, a_ref_max: float = np.inf) -> Array:
+                          v_cruise: float | Array, a_ref_max: float = np.inf) -> Array:
     """Reference governor (*ours*):
     ``p̈_r = sat_{a_ref_max}(2ζω_f (sat_{v_cruise}((ω_f/2ζ)(p_d - p_r)) - ṗ_r))``.
 
@@ -105,7 +106,7 @@ class CruiseController(ControllerBase):
     k_a: float = 0.01
     c: float = 1.0
     law: str = "clrco"
-    law_params: dict[str, float] = field(default_factory=dict)
+    law_params: dict[str, float] = dataclasses.field(default_factory=dict)  # not self.field
     a_max: float = 5.0
     v_cruise: float = 10.0
     omega_f: float = 0.5

@@ -34,7 +34,7 @@ def sigma_norm(z: Array, eps: float = 0.1) -> Array:
     return (np.sqrt(1.0 + eps * np.sum(z * z, axis=-1)) - 1.0) / eps
 
 
-def sigma_scalar(x: Array, eps: float = 0.1) -> Array:
+def sigma_scalar(x: float | Array, eps: float = 0.1) -> Array:
     """σ-norm of a distance: ``||x||_σ`` for a scalar (array) ``x = ||z||``, used for
     ``r_α = ||r||_σ`` and ``d_α = ||d||_σ``."""
     x = np.asarray(x, dtype=float)
@@ -115,8 +115,9 @@ def _psi_table(r_alpha: float, d_alpha: float, h: float, a: float, b: float, n: 
     return z, cum, f0
 
 
-def _hermite(x: Array, z: Array, y: Array, dy: Array, k: Array | int) -> Array:
-    """Cubic Hermite interpolation of ``(y, y')`` on the uniform grid ``z`` in cells ``k``."""
+def _hermite(x: float | Array, z: Array, y: Array, dy: Array, k: Array | int) -> Array:
+    """Cubic Hermite interpolation of ``(y, y')`` on the uniform grid ``z`` in cells ``k`` (a
+    NumPy scalar for a scalar ``x`` and ``k``)."""
     dz = z[1] - z[0]
     t = (x - z[k]) / dz
     t2, t3 = t * t, t * t * t
