@@ -169,6 +169,8 @@ class StreamRecorder:
             self._flush()
 
     def _flush(self) -> None:
+        import zarr
+
         if not self.buffer.t:
             return
         t, x, sig = self.buffer.close()
@@ -180,7 +182,9 @@ class StreamRecorder:
                 self.group.create_array(name, shape=tuple(0 if i == axis else s for i, s in
                                                           enumerate(arr.shape)),
                                         chunks=tuple(chunks), dtype=arr.dtype)
-            self.group[name].append(arr, axis=axis)
+            target = self.group[name]
+            assert isinstance(target, zarr.Array)  # the recorder writes only arrays
+            target.append(arr, axis=axis)
         self.buffer = MemoryRecorder()
 
     def close(self) -> tuple[Array, Array, dict[str, Array]]:

@@ -182,6 +182,14 @@ def stage_of(cfg: Scenario) -> Stage | Mission:
         raise ConfigError(f"stage: {e.args[0]}") from None
 
 
+def leg_of(name: str) -> Stage:
+    """The registered single stage ``name``: one leg of a run (a mission's stages are
+    single stages)."""
+    leg = stages[name]
+    assert isinstance(leg, Stage), f"{name!r} is a mission, not a stage"
+    return leg
+
+
 def plant_of(cfg: Scenario, entry: Stage | Mission | None = None) -> Plant:
     """The plant of ``cfg`` from the :data:`~uavswarm.plants.plants` registry
     (``[plant] name``, ``"auto"`` = the stage's own plant, and ``params``); it must take the
@@ -302,7 +310,7 @@ def _run_mission(cfg: Scenario, mission: Mission, plant: Plant, field: PairField
                  ) -> SimResult:
     """Every member flies ``mission.stages`` in order on the hybrid plant; the plant's command
     is each stage's command (idle zeros where no member flies it) and the stage index."""
-    legs: list[Stage] = [stages[name] for name in mission.stages]  # type: ignore[misc]
+    legs = [leg_of(name) for name in mission.stages]
     ctrls = [controller_of(cfg, leg, field) for leg in legs]
     reads = [reader_of(plant, leg) for leg in legs]
     ctx = cfg.stage_context()

@@ -26,15 +26,14 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol, cast
 
 import numpy as np
 
 from uavswarm import metrics as M
 from uavswarm import resilience as R
 from uavswarm.registry import Registry
-from uavswarm.sim.mission import Run, velocities_of
-from uavswarm.stages import stages
+from uavswarm.sim.mission import Run, leg_of, velocities_of
 
 Array = np.ndarray
 
@@ -247,6 +246,16 @@ def registered_metrics(ctx: Context) -> dict[str, Array]:
             for _, m in M.metric_functions.items() if m.summary is not None}
 
 
+class VehicleGeometry(Protocol):
+    """What :func:`vehicle_realism` reads of a plant that records ``nn_distance_3d`` (the
+    vehicle plants, :class:`uavswarm.plants.VehiclePlant`)."""
+
+    @property
+    def radius(self) -> float: ...  # collision radius [m]
+    @property
+    def z0(self) -> float: ...  # flight altitude [m]
+
+
 @register_summary
 def vehicle_realism(ctx: Context) -> dict[str, Array]:
     """A quadrotor plant's extras (:mod:`uavswarm.plants.quadrotor`): 3-D collisions at the
@@ -256,7 +265,7 @@ def vehicle_realism(ctx: Context) -> dict[str, Array]:
     sig = ctx.run.result.signals
     if "nn_distance_3d" not in sig:
         return {}
-    plant = ctx.run.plant
+    plant = cast(VehicleGeometry, ctx.run.plant)  # a vehicle plant: it records nn_distance_3d
     nn = np.asarray(sig["nn_distance_3d"], float)[:, 1:]  # sample 0 precedes any inner step
     hit = np.any(nn < 2.0 * plant.radius, axis=-1)
     t = ctx.t[1:]
@@ -281,7 +290,7 @@ def context(run: Run) -> Context:
     res = run.result
     p = run.plant.positions(res.x)
     b, t_n = p.shape[:2]
-    legs = [stages[name] for name in run.stage_names]
+    legs = [leg_of(name) for name in run.stage_names]
     # the recorded stage index of a multi-stage run, else the one stage throughout
     index = res.signals["stage"] if len(legs) > 1 else np.zeros((b, t_n), dtype=int)
     cruise = np.isin(index, [i for i, leg in enumerate(legs) if leg.cruise_metrics])
