@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from pydantic import BaseModel, ValidationError
+from pydantic_core import ErrorDetails
 
 from uavswarm.config.guards import (
     MAX_KEY_PARTS,
@@ -76,7 +77,7 @@ _TYPE_MESSAGES = {
 }
 
 
-def first_error(e: ValidationError) -> tuple[dict[str, Any], str, str]:
+def first_error(e: ValidationError) -> tuple[ErrorDetails, str, str]:
     """The first error of ``e`` as ``(error, dotted location, message)``, the message without
     pydantic's ``"Value error, "`` prefix and never naming an internal class (shared by the
     scenario and sweep error lines)."""
@@ -188,7 +189,8 @@ def schema_rows(model: type[BaseModel] | None = None, prefix: str = ""
         if isinstance(ann, type) and issubclass(ann, BaseModel):
             rows.extend(schema_rows(ann, f"{prefix}{name}."))
             continue
-        default = f.default_factory() if f.default_factory is not None else f.default
+        default = (f.default if f.default_factory is None
+                   else f.get_default(call_default_factory=True))
         rows.append((f"{prefix}{name}", repr(default), f.description or ""))
     return rows
 
