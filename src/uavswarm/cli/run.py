@@ -187,10 +187,12 @@ def _write_results(cfg: Scenario, result: Any, seed_list: list[int], staging: Pa
             write_dataset(to_dataset(full_record(result)), staging, "zarr")
             shutil.rmtree(staging / ".record.zarr")
         else:
+            assert ds is not None  # built above for an in-memory trajectory
             write_dataset(ds, staging, cfg.output.format)
     if want_plots:
         from uavswarm.viz.plots import save_run_plots
 
+        assert ds is not None  # built above for the plots
         save_run_plots(ds, staging)
     if report:
         _write_run_report(ds, staging, out if out is not None else staging)

@@ -76,7 +76,9 @@ def full_record(run: Run) -> Run:
     g = zarr.open_group(run.result.stream, mode="r")
     signals = {name[len("signal_"):]: da.from_zarr(g[name]) for name in g.array_keys()
                if name.startswith("signal_")}
-    res = dataclasses.replace(run.result, t=np.asarray(g["t"][:]), x=da.from_zarr(g["x"]),
+    t = g["t"]
+    assert isinstance(t, zarr.Array)  # the stream recorder writes arrays only
+    res = dataclasses.replace(run.result, t=np.asarray(t[:]), x=da.from_zarr(g["x"]),
                               signals=signals)
     return dataclasses.replace(run, result=res)
 
@@ -122,7 +124,8 @@ def to_dataset(run: Run) -> xr.Dataset:
     if batch:
         coords["seed"] = np.asarray(run.seeds)
     ds = xr.Dataset(data, coords=coords)
-    for name in ds.data_vars:
+    for var in ds.data_vars:
+        name = str(var)  # the keys of ``data``
         ds[name].attrs["units"] = UNITS.get(name, run.plant.extras.get(name, ""))
         if name in LONG_NAMES:
             ds[name].attrs["long_name"] = LONG_NAMES[name]
