@@ -160,7 +160,7 @@ class PlantBase:
     attributes and write ``init`` and ``rhs`` or ``advance``)."""
 
     if TYPE_CHECKING:  # read-only to the checker: a subclass gives each as a dataclass
-        # field, a class constant or a property (the annotations alone have no runtime effect)
+        # field, a class constant or a property; at runtime only the two defaults below exist
         @property
         def name(self) -> str: ...
         @property
