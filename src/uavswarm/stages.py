@@ -166,7 +166,7 @@ def stage_entry(name: str, entry: Any) -> Stage | Mission:
     if missing:
         raise TypeError(f"stage {name!r}: {type(entry).__name__} lacks {', '.join(missing)} "
                         "(register a uavswarm.Stage or uavswarm.Mission)")
-    return entry  # type: ignore[no-any-return]
+    return entry
 
 
 stages: Registry[Stage | Mission] = Registry("stage", make=stage_entry)
