@@ -4,7 +4,7 @@ independently of :mod:`uavswarm` so the benchmark compares two implementations o
 * repulsion ``Σ_{j: d_ij ≤ d_0} η(d_ij) f(d_ij) n_ij``, ``f = (1/d - 1/d_0)/d²``, with the
   piecewise-affine schedule table ``(edges, a, b)``; pairs from ``cKDTree.query_pairs``;
 * the form-P velocity law and the angle law with ``θ̇_r`` from the previous sample, dead-band and
-  input limits (SPEC §4);
+  input limits (docs/theory.md §6);
 * 4 classical RK4 substeps of the unicycle with the command held;
 * the minimum pairwise distance from ``cKDTree.query(k=2)``.
 """

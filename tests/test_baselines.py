@@ -1,4 +1,4 @@
-"""Baseline controllers (SPEC §9, MATH.md §6) against hand-computed values and the properties
+"""Baseline controllers (docs/theory.md §10) against hand-computed values and the properties
 their sources prove: Olfati-Saber (2006) α-lattices, Reynolds boids, the boundary layer of
 Slotine & Li and Levant's super-twisting."""
 
@@ -361,7 +361,7 @@ def test_super_twisting_finite_time_with_bounded_derivative_disturbance():
 
 def test_boundary_layer_keeps_s_inside_phi():
     """Slotine & Li: with |d| < ε the layer |s| ≤ Φ is reached in finite time and never left;
-    with s = c e + ė the error ends in |e| ≤ Φ/c, |ė| ≤ 2Φ (MATH.md §6.3)."""
+    with s = c e + ė the error ends in |e| ≤ Φ/c, |ė| ≤ 2Φ (docs/theory.md §10)."""
     eps, k, phi, c = 1.0, 2.0, 0.05, 1.0
     dt, T = 1e-3, 25.0
     n = round(T / dt)

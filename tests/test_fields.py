@@ -1,4 +1,4 @@
-"""Potential field (SPEC §1): every equation against hand-computed values."""
+"""Potential field (docs/theory.md §2): every equation against hand-computed values."""
 
 import numpy as np
 import pytest
@@ -18,7 +18,7 @@ def test_attraction_linear():
 
 
 def test_khatib_f_values():
-    # f(1) = (1 - 1/14.3)/1 = 0.93007; f(0.31) = (1/0.31 - 1/14.3)/0.31² (MATH.md spot value 32.8)
+    # f(1) = (1 - 1/14.3)/1 = 0.93007; f(0.31) = (1/0.31 - 1/14.3)/0.31² = 32.8
     assert F.khatib_f(1.0, D0) == pytest.approx(1 - 1 / 14.3)
     assert F.khatib_f(0.31, D0) == pytest.approx(32.83, abs=0.01)
     assert F.khatib_f(14.3, D0) == pytest.approx(0.0)
@@ -26,7 +26,7 @@ def test_khatib_f_values():
 
 
 def test_khatib_f_prime_matches_mathmd_stiffness():
-    # radial stiffness -f'(d): 46.9 at d = 0.5 and 2.86 at d = 1 (MATH.md rigour note)
+    # radial stiffness -f'(d): 46.9 at d = 0.5 and 2.86 at d = 1 (docs/theory.md §3)
     assert -F.khatib_f_prime(0.5, D0) == pytest.approx(46.9, abs=0.05)
     assert -F.khatib_f_prime(1.0, D0) == pytest.approx(2.86, abs=0.005)
     # transverse stiffness -f(d)/d is negative: -15.4 at 0.5, -0.93 at 1
@@ -47,7 +47,7 @@ def test_segmented_rule_a_table_matches_mathmd():
     assert sch(0.2) == 1.0 and sch(0.3) == 1.0
     assert sch(2.3) == pytest.approx(2.3 / 14.3) and sch(2.30001) == pytest.approx(4.3 / 14.3)
     assert sch(14.31) == 0.0
-    # MATH.md spot values of rule A: force at 0.31: 32.8 -> 5.28; at 1: 0.93 -> 0.15
+    # rule A (docs/theory.md §2.1) scales the force at 0.31: 32.8 -> 5.28, at 1: 0.93 -> 0.15
     assert sch(0.31) * F.khatib_f(0.31, D0) == pytest.approx(5.28, abs=0.01)
     assert sch(1.0) * F.khatib_f(1.0, D0) == pytest.approx(0.1496, abs=1e-3)
 

@@ -1,4 +1,4 @@
-"""Tests of :mod:`uavswarm.metrics` against hand-computed values (SPEC §7, MATH.md §7)."""
+"""Tests of :mod:`uavswarm.metrics` against hand-computed values (docs/theory.md §7 and §11)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""Proposition 1 analysis core (SPEC §6): Jacobian, linearisation, modes, participation."""
+"""Proposition 1 analysis core (docs/theory.md §3): Jacobian, linearisation, modes,
+participation."""
 
 from __future__ import annotations
 
@@ -71,7 +72,7 @@ def test_settled_equilibrium(name):
 
 def test_pair_stiffness_signs_and_values():
     fixed = sched("fixed")
-    # MATH.md §2 rigour note: radial 46.9 / 2.86, transverse -15.4 / -0.93 at d = 0.5 / 1
+    # docs/theory.md §3: radial 46.9 / 2.86, transverse -15.4 / -0.93 at d = 0.5 / 1
     assert st.radial_stiffness(np.array([0.5, 1.0]), fixed) == pytest.approx([46.9, 2.86],
                                                                             abs=0.02)
     assert st.transverse_stiffness(np.array([0.5, 1.0]), fixed) == pytest.approx(

@@ -5,7 +5,6 @@ Also runnable alone: ``python -m uavswarm.cli.figures --out figs/``.
 
 from __future__ import annotations
 
-import shlex
 import sys
 from pathlib import Path
 from typing import Annotated
@@ -13,6 +12,7 @@ from typing import Annotated
 import typer
 
 from uavswarm.cli.guard import App, fail, guarded, run_app
+from uavswarm.io.sections import quoted_command
 
 
 @guarded
@@ -49,10 +49,10 @@ def figures_cmd(
         fail(f"--plugin: {e}")
     if out.exists() and not out.is_dir():
         fail(f"--out {str(out)!r} is a file; give a directory")
-    command = "uavswarm " + " ".join(shlex.quote(a) for a in sys.argv[1:]) \
-        if sys.argv[0].endswith("uavswarm") else "uavswarm figures " + shlex.join(
-            ["--out", str(out)] + (["--quick"] if quick else [])
-            + ([f"--seeds={seeds}"] if seeds != 30 else []))
+    command = quoted_command(
+        sys.argv[1:] if sys.argv[0].endswith("uavswarm") else
+        ["figures", "--out", str(out)] + (["--quick"] if quick else [])
+        + ([f"--seeds={seeds}"] if seeds != 30 else []))
     s = run_all(out, profile="quick" if quick else "full", seeds=seeds, workers=workers,
                 console=console, command=command)
     if docs is not None:

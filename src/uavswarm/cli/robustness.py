@@ -4,7 +4,6 @@ lost messages and lost UAVs).  Also runnable alone: ``python -m uavswarm.cli.rob
 from __future__ import annotations
 
 import json
-import shlex
 from dataclasses import replace
 from pathlib import Path
 from typing import Annotated
@@ -12,6 +11,7 @@ from typing import Annotated
 import typer
 
 from uavswarm.cli.guard import App, fail, guarded, run_app
+from uavswarm.io.sections import quoted_command
 
 
 @guarded
@@ -40,8 +40,8 @@ def robustness_cmd(
     if docs is not None and not docs.is_dir():
         fail(f"--docs {str(docs)!r} is not a directory")
     prof = RB.Profile.quick() if quick else replace(RB.Profile(), seeds=seeds)
-    command = "uavswarm robustness " + shlex.join(
-        ["--out", str(out)] + (["--quick"] if quick else [])
+    command = quoted_command(
+        ["robustness", "--out", str(out)] + (["--quick"] if quick else [])
         + ([f"--seeds={seeds}"] if seeds != 30 and not quick else [])
         + ([f"--workers={workers}"] if workers != 2 else [])
         + ([f"--docs={docs}"] if docs is not None else []))

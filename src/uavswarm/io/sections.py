@@ -10,6 +10,7 @@ by others (``uavswarm robustness --docs``), each between its own markers::
 from __future__ import annotations
 
 import re
+import shlex
 from pathlib import Path
 
 _SECTION = re.compile(r"<!-- (\w+):begin[^\n]*-->\n.*?<!-- \1:end -->\n", re.S)
@@ -40,3 +41,25 @@ def write_section(path: Path, name: str, text: str) -> None:
     blocks = [b for b in sections(old) if not b.startswith(f"<!-- {name}:begin")]
     body = _SECTION.sub("", old)
     path.write_text(compose(body, [*blocks, f"{begin(name)}\n{text}{end(name)}\n"]))
+
+
+def portable_arg(arg: str) -> str:
+    """A command-line argument as a generated page quotes it: an absolute path (also in
+    ``--opt=PATH``) relative to the current directory when it lies inside it, else only its
+    last component -- the page is read on other machines, where the writer's paths mean
+    nothing (the results directory's name does not change the results)."""
+    key, eq, value = arg.partition("=") if arg.startswith("--") else ("", "", arg)
+    path = Path(value)
+    if not path.is_absolute():
+        return arg
+    try:
+        rel = str(path.relative_to(Path.cwd()))
+    except ValueError:
+        rel = path.name
+    return f"{key}{eq}{rel}"
+
+
+def quoted_command(args: list[str]) -> str:
+    """``uavswarm ARGS`` as a generated page quotes the command that wrote it
+    (:func:`portable_arg` on each argument, shell-quoted)."""
+    return shlex.join(["uavswarm", *(portable_arg(a) for a in args)])

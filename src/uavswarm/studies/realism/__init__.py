@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from uavswarm.io.sections import quoted_command
 from uavswarm.studies.realism.report import load, plot_signals, render, section, words, write
 from uavswarm.studies.realism.study import (
     LABEL,
@@ -54,5 +55,5 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--docs", type=Path, default=None)
     a = ap.parse_args(argv)
     s = run_study(a.seeds, a.n_agents, a.cruise_duration, a.option_seeds)
-    write(s, a.out, "uavswarm realism " + " ".join(argv or []), a.docs)
+    write(s, a.out, quoted_command(["realism", *(argv or [])]), a.docs)
     print(section(s, "uavswarm realism"))
