@@ -9,11 +9,12 @@ import signal
 import subprocess
 import sys
 import threading
-import time
 from pathlib import Path
 
 import pytest
 import typer
+from tests.dask_cluster import external_cluster as start_cluster
+from tests.dask_cluster import wait_for
 from typer.testing import CliRunner
 
 from uavswarm import sweep as sw
@@ -74,14 +75,6 @@ def check_exactly_once(out: Path, sweep: sw.Sweep) -> None:
     man = json.loads((out / "sweep.json").read_text())
     assert {c["case_id"] for c in man["cases"]} == set(ids)
     assert not list((out / "results").glob(".*.tmp"))
-
-
-def wait_for(pred, timeout: float, what: str) -> None:
-    t0 = time.monotonic()
-    while not pred():
-        if time.monotonic() - t0 > timeout:
-            raise TimeoutError(f"timed out waiting for {what}")
-        time.sleep(0.05)
 
 
 # ------------------------------------------------------------------------------ schema, pure
@@ -318,43 +311,14 @@ def test_trajectories_saved(tmp_path: Path) -> None:
 # ------------------------------------------------------------------------------ real cluster
 @pytest.fixture
 def external_cluster(tmp_path: Path):
-    """`dask scheduler` and two `dask worker` processes on 127.0.0.1, each in its own session
-    so that a test can kill one worker (nanny and worker process) at once."""
-    sched_file = tmp_path / "scheduler.json"
-    procs: list[subprocess.Popen] = []
-    log = open(tmp_path / "cluster.log", "w")
-    env = {**os.environ, **sw.THREAD_ENV}
-    procs.append(subprocess.Popen(
-        [PY, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", "0",
-         "--no-dashboard", "--scheduler-file", str(sched_file)],
-        stdout=log, stderr=log, start_new_session=True, env=env))
-    try:
-        wait_for(sched_file.exists, 60, "the scheduler file")
-        wait_for(lambda: sched_file.stat().st_size > 0, 10, "the scheduler address")
-        time.sleep(0.2)
-        address = json.loads(sched_file.read_text())["address"]
-        workers = [subprocess.Popen(
-            [PY, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1",
-             "--nworkers", "1", "--no-dashboard", "--host", "127.0.0.1", "--name", f"w{i}"],
-            stdout=log, stderr=log, start_new_session=True, env=env) for i in range(2)]
-        procs.extend(workers)
-        from distributed import Client
+    """`dask scheduler` and two `dask worker` processes on 127.0.0.1 (tests/dask_cluster.py),
+    imports warmed; yields the address and the worker processes."""
+    from distributed import Client
 
-        with Client(address, timeout=30) as c:
-            c.wait_for_workers(2, timeout=60)
+    with start_cluster(tmp_path, [{}, {}]) as cluster:
+        with Client(cluster.scheduler, timeout=30) as c:
             c.run(lambda: __import__("uavswarm.sim.mission"))  # warm imports
-        yield address, workers
-    finally:
-        for p in reversed(procs):
-            if p.poll() is None:
-                os.killpg(p.pid, signal.SIGTERM)
-        for p in procs:
-            try:
-                p.wait(10)
-            except subprocess.TimeoutExpired:
-                os.killpg(p.pid, signal.SIGKILL)
-                p.wait(5)
-        log.close()
+        yield cluster.scheduler, cluster.procs
 
 
 def test_external_scheduler_by_address(tmp_path: Path, external_cluster) -> None:

@@ -6,18 +6,16 @@ a worker that cannot import one stops the sweep with exit 2 naming it."""
 from __future__ import annotations
 
 import contextlib
-import json
 import os
-import signal
 import subprocess
 import sys
-import time
 import uuid
 from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
+from tests.dask_cluster import external_cluster
 
 import uavswarm
 from uavswarm import sweep as sw
@@ -52,59 +50,17 @@ def cluster_test_peak(ctx):
 """
 
 
-def wait_for(pred, timeout: float, what: str) -> None:
-    t0 = time.monotonic()
-    while not pred():
-        if time.monotonic() - t0 > timeout:
-            raise TimeoutError(f"timed out waiting for {what}")
-        time.sleep(0.1)
-
-
 @contextlib.contextmanager
-def external_cluster(tmp: Path, worker_env: list[dict[str, str]]) -> Iterator[dict[str, str]]:
+def plugin_cluster(tmp: Path, worker_env: list[dict[str, str]]) -> Iterator[dict[str, str]]:
     """A scheduler and one worker per ``worker_env`` (its extra variables), all started in an
     empty directory with ``PYTHONPATH`` = the package's source only; yields worker name ->
     address ("w0", "w1", ...) and "scheduler" -> its address.  Killed on exit."""
     run_dir = tmp / "cluster-cwd"
     run_dir.mkdir()
-    sched_file = tmp / "s.json"
-    env = {**os.environ, **sw.THREAD_ENV, "PYTHONPATH": SRC}
+    env = {**os.environ, "PYTHONPATH": SRC}
     env.pop(REFUSE, None)
-    log = open(tmp / "cluster.log", "w")
-    procs: list[subprocess.Popen] = []
-
-    def start(args: list[str], extra: dict[str, str]) -> None:
-        procs.append(subprocess.Popen([PY, "-m", *args], cwd=run_dir, env={**env, **extra},
-                                      stdout=log, stderr=log, start_new_session=True))
-
-    try:
-        start(["distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", "0",
-               "--scheduler-file", str(sched_file), "--no-dashboard"], {})
-        wait_for(lambda: sched_file.exists() and sched_file.stat().st_size > 0, 60,
-                 "the scheduler file")
-        time.sleep(0.2)
-        for i, extra in enumerate(worker_env):
-            start(["distributed.cli.dask_worker", "--scheduler-file", str(sched_file),
-                   "--nworkers", "1", "--nthreads", "1", "--no-dashboard",
-                   "--host", "127.0.0.1", "--name", f"w{i}"], extra)
-        from distributed import Client
-
-        address = json.loads(sched_file.read_text())["address"]
-        with Client(address, timeout=30) as c:
-            c.wait_for_workers(len(worker_env), timeout=60)
-            workers = c.scheduler_info()["workers"]
-        yield {"scheduler": address, **{w["name"]: a for a, w in workers.items()}}
-    finally:
-        for p in reversed(procs):
-            if p.poll() is None:
-                os.killpg(p.pid, signal.SIGTERM)
-        for p in procs:
-            try:
-                p.wait(10)
-            except subprocess.TimeoutExpired:
-                os.killpg(p.pid, signal.SIGKILL)
-                p.wait(5)
-        log.close()
+    with external_cluster(tmp, worker_env, cwd=run_dir, env=env) as c:
+        yield {"scheduler": c.scheduler, **c.workers}
 
 
 @pytest.fixture
@@ -150,7 +106,7 @@ def run_cli(plugins: dict[str, str], *args: str) -> subprocess.CompletedProcess:
 def test_sweep_ships_file_and_package_plugins(tmp_path: Path, plugins) -> None:
     f = sweep_file(plugins)
     out = tmp_path / "out"
-    with external_cluster(tmp_path, [{}, {}]) as cluster:
+    with plugin_cluster(tmp_path, [{}, {}]) as cluster:
         r = run_cli(plugins, str(f), "--out", str(out), "--scheduler", cluster["scheduler"],
                     "--no-progress")
     assert r.returncode == 0, r.stdout + r.stderr
@@ -176,7 +132,7 @@ def test_upload_file_reimport_registers_again(tmp_path: Path, plugins) -> None:
 
         return float(metric_functions["cluster_test_speed"].fn(np.ones((2, 2))))
 
-    with external_cluster(tmp_path, [{}, {}]) as cluster, \
+    with plugin_cluster(tmp_path, [{}, {}]) as cluster, \
             Client(cluster["scheduler"], timeout=30) as c:
         c.upload_file(str(path))
         assert list(c.run(speed_scale).values()) == pytest.approx([np.sqrt(2)] * 2)
@@ -188,7 +144,7 @@ def test_upload_file_reimport_registers_again(tmp_path: Path, plugins) -> None:
 def test_worker_that_cannot_import_a_plugin_exit_2(tmp_path: Path, plugins) -> None:
     f = sweep_file(plugins, seeds=2)
     out = tmp_path / "out"
-    with external_cluster(tmp_path, [{}, {REFUSE: "1"}]) as cluster:
+    with plugin_cluster(tmp_path, [{}, {REFUSE: "1"}]) as cluster:
         r = run_cli(plugins, str(f), "--out", str(out), "--scheduler", cluster["scheduler"],
                     "--no-progress")
     assert r.returncode == 2, r.stdout + r.stderr
@@ -226,7 +182,7 @@ stage = ["aligned", "baseline"]
 "plant.params.drag" = [0.0, 0.05]
 """)
     out = tmp_path / "out"
-    with external_cluster(tmp_path, [{}, {}]) as cluster:
+    with plugin_cluster(tmp_path, [{}, {}]) as cluster:
         r = run_cli({"dir": str(d)}, str(d / "sweep.toml"), "--out", str(out),
                     "--scheduler", cluster["scheduler"], "--no-progress")
     assert r.returncode == 0, r.stdout + r.stderr

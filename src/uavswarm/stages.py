@@ -97,10 +97,8 @@ class Mission:
             object.__setattr__(self, "table", self.name)
 
 
-@runtime_checkable
-class StageSpec(Protocol):
-    """Every member of a stage entry that the config, the mission and the summary read
-    (:class:`Stage` is the implementation; see its fields for the meanings and defaults)."""
+class EntrySpec(Protocol):
+    """The members every registered stage and mission has."""
 
     @property
     def name(self) -> str: ...
@@ -108,6 +106,19 @@ class StageSpec(Protocol):
     def plant(self) -> str: ...
     @property
     def command(self) -> str: ...
+    @property
+    def dims(self) -> tuple[int, ...]: ...
+    @property
+    def params(self) -> type[BaseModel] | None: ...
+    @property
+    def table(self) -> str | None: ...
+
+
+@runtime_checkable
+class StageSpec(EntrySpec, Protocol):
+    """Every member of a stage entry that the config, the mission and the summary read
+    (:class:`Stage` is the implementation; see its fields for the meanings and defaults)."""
+
     @property
     def controller(self) -> ControllerFactory: ...
     @property
@@ -116,43 +127,24 @@ class StageSpec(Protocol):
     def signals(self) -> Mapping[str, str]: ...
     @property
     def cruise_metrics(self) -> bool: ...
-    @property
-    def dims(self) -> tuple[int, ...]: ...
-    @property
-    def params(self) -> type[BaseModel] | None: ...
-    @property
-    def table(self) -> str | None: ...
 
 
 @runtime_checkable
-class MissionSpec(Protocol):
+class MissionSpec(EntrySpec, Protocol):
     """Every member of a mission entry that the config and the mission read (:class:`Mission`
     is the implementation)."""
 
     @property
-    def name(self) -> str: ...
-    @property
     def stages(self) -> tuple[str, ...]: ...
-    @property
-    def plant(self) -> str: ...
     @property
     def switch(self) -> Callable[[Any, StageContext], Callable[..., Array]]: ...
     @property
     def handoff(self) -> Callable[[Plant, Array, Array, StageContext], Edit]: ...
-    @property
-    def command(self) -> str: ...
-    @property
-    def dims(self) -> tuple[int, ...]: ...
-    @property
-    def params(self) -> type[BaseModel] | None: ...
-    @property
-    def table(self) -> str | None: ...
 
 
-STAGE_MEMBERS = ("name", "plant", "command", "controller", "reads", "signals",
-                 "cruise_metrics", "dims", "params", "table")
-MISSION_MEMBERS = ("name", "stages", "plant", "switch", "handoff", "command", "dims", "params",
-                   "table")
+ENTRY_MEMBERS = ("name", "plant", "command", "dims", "params", "table")
+STAGE_MEMBERS = (*ENTRY_MEMBERS, "controller", "reads", "signals", "cruise_metrics")
+MISSION_MEMBERS = (*ENTRY_MEMBERS, "stages", "switch", "handoff")
 
 
 def stage_entry(name: str, entry: Any) -> Stage | Mission:
